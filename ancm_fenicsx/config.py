@@ -65,6 +65,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, str]]] = {
         "dt_safety": (float, 0.9, "fraction of the stable step used when dt_s = 0"),
         "quarter": (bool, False, "quarter model on the symmetry planes x = 0, y = 0"),
         "progress_interval_s": (float, 10.0, "wall-clock seconds between progress lines"),
+        "bulk_viscosity": (float, 0.0, "linear bulk-viscosity coefficient b1 (0 = none)"),
     },
     "sph": {
         "dx_m": (float, 0.0, "particle spacing [m]; 0 = R0/24"),
@@ -275,6 +276,8 @@ def _check_physics(case: Case) -> None:
         fail("run", "dt_s", "must be positive, or 0 for the automatic stable step")
     if not 0 < r["dt_safety"] <= 1:
         fail("run", "dt_safety", "must lie in (0, 1]")
+    if not 0 <= r["bulk_viscosity"] < 1:
+        fail("run", "bulk_viscosity", "must lie in [0, 1)")
     if not r["progress_interval_s"] > 0:
         fail("run", "progress_interval_s", "must be positive")
     if case.sph["dx_m"] < 0 or case.sph["sound_speed_m_s"] < 0:

@@ -20,6 +20,7 @@
   energy/strain            J              1/2 u_n . K u_n
   energy/external_work     J              work of the applied load
   energy/boundary_absorbed J              work done on the absorbing dashpots
+  energy/viscous           J              work done on the bulk viscosity (0 if b1 = 0)
   ======================== ============== ==================================================
 
   Quarter-model runs report full-body forces and energies. Attributes: every case parameter
@@ -48,6 +49,7 @@ _SERIES = (
     "energy/strain",
     "energy/external_work",
     "energy/boundary_absorbed",
+    "energy/viscous",
 )
 _UNITS = {"time": "s", "force": "N", "energy": "J", "probes": "m"}
 
@@ -169,10 +171,13 @@ def summarize(history: HistoryWriter, extra: dict[str, Any]) -> dict[str, Any]:
     out["probes"] = probes
     ke, se = history.series("energy/kinetic"), history.series("energy/strain")
     w, d = history.series("energy/external_work"), history.series("energy/boundary_absorbed")
+    b = history.series("energy/viscous")
     w_max = float(np.max(np.abs(w), initial=0.0))
-    residual = float(np.max(np.abs(ke + se + d - w), initial=0.0))
+    residual = float(np.max(np.abs(ke + se + d + b - w), initial=0.0))
     out["energy_balance_error"] = residual / w_max if w_max > 0 else residual
-    out["energy_balance_definition"] = "max|E_kin + E_strain + E_absorbed - W_ext| / max W_ext"
+    out["energy_balance_definition"] = (
+        "max|E_kin + E_strain + E_absorbed + E_viscous - W_ext| / max W_ext"
+    )
     out.update(extra)
     return out
 

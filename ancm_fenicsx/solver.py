@@ -16,9 +16,18 @@ Absorbing boundaries. Lysmer-Kuhlemeyer dashpots, t = -rho (c_p (v.n) n + c_s (v
 standing in for the paper's infinite elements; on the axis-aligned faces of the block their
 row-sum lumped matrix is diagonal.
 
+Bulk viscosity (optional, ``bulk_viscosity = b1 > 0``). The linear bulk viscosity of explicit
+codes (von Neumann & Richtmyer; ABAQUS/Explicit's default b1 = 0.06, the solver the paper used):
+a pressure p_bv = b1 rho c_p L_e div(v) per element, L_e = V_e / (largest face area), integrated
+at the element centre. It damps the highest (dilatational) element modes - the ringing that the
+moving edge of the pressure excites at the top of the spectrum - and leaves the physical
+frequencies (a damping ratio of b1 omega / omega_max) practically untouched. It is applied
+element by element with the lagged velocity v_{n-1/2}; the stable step becomes
+(2 / omega_max) (sqrt(1 + xi^2) - xi) with xi = b1 (ABAQUS Theory Manual, "stability limit").
+
 Time stepping. Leapfrog with the dashpots taken implicitly (the lumped diagonal makes it free):
 
-    (M + dt/2 C) v_{n+1/2} = (M - dt/2 C) v_{n-1/2} + dt (f_n - K u_n),
+    (M + dt/2 C) v_{n+1/2} = (M - dt/2 C) v_{n-1/2} + dt (f_n - K u_n - B v_{n-1/2}),
     u_{n+1} = u_n + dt v_{n+1/2}.
 
 The damping term is unconditionally stable this way, so the stable step is that of the
@@ -27,8 +36,9 @@ estimated by power iteration and bounded above by Gershgorin's theorem.
 
 Energies. With E_kin,n = 1/2 v_{n-1/2} . M v_{n+1/2} (time-centred), E_strain,n = 1/2 u_n . K u_n,
 the external work W_n = sum_k f_k . (u_{k+1} - u_{k-1}) / 2 and the dashpot work
-D_n = sum_k dt v_k . C v_k (v_k the mean of the two half-step velocities), each closed with the
-half step up to t_n, the scheme satisfies E_kin + E_strain + D = W exactly (to round-off), so the
+D_n = sum_k dt v_k . C v_k (v_k the mean of the two half-step velocities) and the bulk-viscous
+work B_n = sum_k dt v_k . B v_{k-1/2}, each closed with the half step up to t_n, the scheme
+satisfies E_kin + E_strain + D + B = W exactly (to round-off), so the
 energy balance error the package reports measures implementation and round-off errors only.
 
 Sign convention: z points into the substrate; the load pushes along +z; a positive u_z is a
@@ -71,11 +81,13 @@ class StableStep:
     power_s: float  # 2 / omega_max, omega_max from power iteration (converges from below)
     gershgorin_s: float  # 2 / omega_bound, omega_bound from Gershgorin (a rigorous lower step)
     power_iterations: int
+    damping_ratio: float = 0.0  # xi of the highest mode from the bulk viscosity
 
     @property
     def limit_s(self) -> float:
-        """The step the solver accepts at most: the power-iteration limit with a 2 % margin."""
-        return 0.98 * self.power_s
+        """The step the solver accepts at most: 0.98 (2/omega_max) (sqrt(1 + xi^2) - xi)."""
+        xi = self.damping_ratio
+        return 0.98 * self.power_s * (math.sqrt(1.0 + xi * xi) - xi)
 
 
 @dataclass
@@ -87,6 +99,7 @@ class StepDiagnostics:
     strain_J: float = 0.0
     external_work_J: float = 0.0
     absorbed_J: float = 0.0
+    viscous_J: float = 0.0
     force_applied_N: float = 0.0
     force_surface_N: float = 0.0
     stop_requested: bool = False
@@ -163,6 +176,43 @@ def _scatter_face(dofs, weights, pressure, out):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True)
+def _bulk_viscous_force(v, cell_dofs, grad, coeff, out):  # pragma: no cover - numba
+    """out += sum_e coeff_e (b_e . v_e) b_e, b_e the divergence row at the element centre."""
+    for e in range(cell_dofs.shape[0]):
+        div = 0.0
+        for a in range(8):
+            node = cell_dofs[e, a]
+            for i in range(3):
+                div += grad[e, a, i] * v[3 * node + i]
+        div *= coeff[e]
+        for a in range(8):
+            node = cell_dofs[e, a]
+            for i in range(3):
+                out[3 * node + i] += div * grad[e, a, i]
+
+
+def _centre_gradients(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Shape-function gradients at the centre of trilinear hexahedra, volumes, face areas.
+
+    Args:
+        x: node coordinates (n_cells, 8, 3) in the dolfinx/basix vertex order, vertex k at
+            reference position (k & 1, (k >> 1) & 1, (k >> 2) & 1).
+    """
+    k = np.arange(8)
+    ref = np.stack([k & 1, (k >> 1) & 1, (k >> 2) & 1], axis=1).astype(float)
+    dN = (2.0 * ref - 1.0) / 4.0  # d N_k / d xi at the centre of [0, 1]^3 is (+-1/4, ...)
+    jac = np.einsum("eki,kj->eij", x, dN)  # dx_i / dxi_j
+    inv = np.linalg.inv(jac)
+    grad = np.einsum("kj,eji->eki", dN, inv)
+    vol = np.abs(np.linalg.det(jac))  # exact for parallelepipeds, centre rule otherwise
+    areas = np.stack(
+        [np.linalg.norm(np.cross(jac[:, :, a], jac[:, :, b]), axis=1) for a, b in ((0, 1), (1, 2), (0, 2))],
+        axis=1,
+    )
+    return grad, vol, areas.max(axis=1)
+
+
+@numba.njit(cache=True)
 def _probe_values(u, dofs, weights, out):  # pragma: no cover - numba
     for i in range(dofs.shape[0]):
         s = 0.0
@@ -186,6 +236,7 @@ class ExplicitSolver:
             ``"full"`` (locks as nu -> 0.5; kept to demonstrate it).
         load_quadrature_degree: quadrature degree of the face traction.
         probe_points_m: (n, 3) points where u_z is recorded every step.
+        bulk_viscosity: linear bulk-viscosity coefficient b1 (0 = none; ABAQUS uses 0.06).
     """
 
     def __init__(
@@ -201,13 +252,14 @@ class ExplicitSolver:
         volumetric_integration: str = "reduced",
         load_quadrature_degree: int = 4,
         probe_points_m: np.ndarray | None = None,
+        bulk_viscosity: float = 0.0,
     ):
         for name, value in (("boundary_sides", boundary_sides), ("boundary_bottom", boundary_bottom)):
             if value not in ("absorbing", "fixed"):
                 raise ValueError(f"{name} must be 'absorbing' or 'fixed', got {value!r}")
         if volumetric_integration not in ("reduced", "full"):
             raise ValueError(f"volumetric_integration must be 'reduced' or 'full'")
-        self.mesh, self.comm = mesh, mesh.comm
+        self.mesh, self.comm, self.facet_tags = mesh, mesh.comm, facet_tags
         self.material, self.load = material, load
         self.quarter = quarter
         self.symmetry_factor = 4.0 if quarter else 1.0
@@ -267,6 +319,22 @@ class ExplicitSolver:
         self.top_z = top.ravel()
         self.h_min_m = self._smallest_edge(coords)
 
+        # ---- linear bulk viscosity, element by element on the owned cells
+        if bulk_viscosity < 0:
+            raise ValueError(f"bulk_viscosity must be >= 0, got {bulk_viscosity}")
+        self.bulk_viscosity = float(bulk_viscosity)
+        n_cells = mesh.topology.index_map(3).size_local
+        dofmap = V.dofmap
+        self._cell_dofs = np.array([dofmap.cell_dofs(c) for c in range(n_cells)], dtype=np.int64)
+        all_coords = V.tabulate_dof_coordinates()
+        grad, vol, area = _centre_gradients(all_coords[self._cell_dofs])
+        self._bv_grad = np.ascontiguousarray(grad)
+        self._bv_coeff = self.bulk_viscosity * rho * mat.p_wave_speed_m_s * (vol / area) * vol
+        self.v_fn = dolfinx.fem.Function(V)
+        self.fbv_fn = dolfinx.fem.Function(V)
+        self.fbv_vec = compat.petsc_vector(self.fbv_fn)
+        self.f_bv = self.fbv_fn.x.array[: self.n_own]
+
         # ---- load on the impact face's quadrature points
         self.face = FaceQuadrature(V, facet_tags, load_quadrature_degree)
         self.f_fn = dolfinx.fem.Function(V)
@@ -288,12 +356,13 @@ class ExplicitSolver:
         self.dt_s = math.nan
         self._w_ext_acc = 0.0
         self._w_abs_acc = 0.0
+        self._w_bv_acc = 0.0
 
         # ---- probes (u_z at points), evaluated by the rank that owns each point
         pts = np.zeros((0, 3)) if probe_points_m is None else np.asarray(probe_points_m, float)
         self.probe_points_m = pts.reshape(-1, 3)
         self._setup_probes()
-        self._send = np.zeros(10 + self.probe_points_m.shape[0])
+        self._send = np.zeros(12 + self.probe_points_m.shape[0])
         self._recv = np.zeros_like(self._send)
         self.probe_uz = np.zeros(self.probe_points_m.shape[0])
         self.diag = StepDiagnostics()
@@ -351,6 +420,7 @@ class ExplicitSolver:
             power_s=2.0 / math.sqrt(lam),
             gershgorin_s=2.0 / math.sqrt(bound),
             power_iterations=it,
+            damping_ratio=self.bulk_viscosity,
         )
 
     def _setup_probes(self) -> None:
@@ -414,7 +484,7 @@ class ExplicitSolver:
         self.v_old[:] = 0.0 if v0 is None else v0 * self.free
         self.u_fn.x.scatter_forward()
         self.t_s, self.step_index = 0.0, 0
-        self._w_ext_acc = self._w_abs_acc = 0.0
+        self._w_ext_acc = self._w_abs_acc = self._w_bv_acc = 0.0
 
     def step(self, extra_force: np.ndarray | None = None, stop: bool = False) -> StepDiagnostics:
         """Advance from t_n to t_{n+1}; return the diagnostics at t_n (before the update).
@@ -434,10 +504,20 @@ class ExplicitSolver:
         f = self.f_ext
         if extra_force is not None:
             f += extra_force
-        # internal force and the velocity update
+        # internal force, bulk-viscous force (lagged velocity) and the velocity update
         self.K.mult(self.u_vec, self.Ku_vec)
         tmp, v_old, v_new = self._tmp, self.v_old, self.v_new
+        fbv = self.f_bv
+        if self.bulk_viscosity > 0:
+            self.v_fn.x.array[: self.n_own] = v_old
+            self.v_fn.x.scatter_forward()
+            self.fbv_fn.x.array[:] = 0.0
+            _bulk_viscous_force(
+                self.v_fn.x.array, self._cell_dofs, self._bv_grad, self._bv_coeff, self.fbv_fn.x.array
+            )
+            self.fbv_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
         np.subtract(f, self.Ku, out=tmp)
+        tmp -= fbv
         tmp *= dt
         np.multiply(self._a_minus, v_old, out=v_new)
         v_new += tmp
@@ -457,7 +537,9 @@ class ExplicitSolver:
         loc[7] = f @ self.top_z
         loc[8] = self.Ku @ self.top_z
         loc[9] = 1.0 if stop else 0.0
-        _probe_values(self.u_fn.x.array, self.probe_dofs, self.probe_weights, loc[10:])
+        loc[10] = fbv @ v_old
+        loc[11] = fbv @ v_new
+        _probe_values(self.u_fn.x.array, self.probe_dofs, self.probe_weights, loc[12:])
         g = self._recv
         self.comm.Allreduce(loc, g, op=MPI.SUM)
         s = self.symmetry_factor
@@ -472,7 +554,10 @@ class ExplicitSolver:
         diag.force_applied_N = s * g[7]
         diag.force_surface_N = s * g[8]
         diag.stop_requested = g[9] > 0
-        self.probe_uz[:] = g[10:]
+        g1, g2 = s * g[10], s * g[11]
+        diag.viscous_J = self._w_bv_acc + 0.5 * dt * g1
+        self._w_bv_acc += 0.5 * dt * (g1 + g2)
+        self.probe_uz[:] = g[12:]
         # displacement update; keep ghosts current for probes and output
         np.multiply(v_new, dt, out=tmp)
         self.u += tmp
