@@ -34,8 +34,8 @@ class RunInterrupted(RuntimeError):
     """The run stopped early (signal, NaN, energy blow-up); outputs are marked incomplete."""
 
 
-def build_load(case: Case) -> PressureLoad:
-    """The case's pressure load, checked to stay inside the impact face."""
+def build_load(case: Case, t_end_s: float | None = None) -> PressureLoad:
+    """The case's pressure load, checked to stay inside the impact face until ``t_end_s``."""
     d, ld = case.droplet, case.load
     if ld["model"] == "analytical":
         end = ld["end_time_nondim"]
@@ -54,10 +54,11 @@ def build_load(case: Case) -> PressureLoad:
             raise CaseError(f"{case.source}: [load] table_path: {err}") from None
     s = case.substrate
     half = 0.5 * min(s["length_m"], s["width_m"])
-    reach = load.max_support_radius_m(case.run["end_time_s"])
+    t_end = case.run["end_time_s"] if t_end_s is None else t_end_s
+    reach = load.max_support_radius_m(t_end)
     if reach >= half:
         raise CaseError(
-            f"{case.source}: the load reaches r = {reach:.4g} m within [run] end_time_s, beyond "
+            f"{case.source}: the load reaches r = {reach:.4g} m by t = {t_end:.4g} s, beyond "
             f"the substrate's half-width {half:.4g} m: enlarge the substrate or end the load"
         )
     return load
@@ -84,6 +85,7 @@ def build_solver(case: Case, comm: MPI.Comm, quarter: bool, load: PressureLoad |
         quarter=quarter,
         load_quadrature_degree=case.load["quadrature_degree"],
         probe_points_m=probes,
+        bulk_viscosity=case.run["bulk_viscosity"],
     )
     return solver, info
 
@@ -157,7 +159,7 @@ def run_ancm(
         raise CaseError(f"end time must be positive, got {t_end}")
 
     # ---- load (validated on every rank before the first collective)
-    load = build_load(case)
+    load = build_load(case, t_end)
     wall0 = time.perf_counter()
 
     # ---- mesh, spaces, forms
@@ -248,6 +250,7 @@ def run_ancm(
                     energy__strain=diag.strain_J,
                     energy__external_work=diag.external_work_J,
                     energy__boundary_absorbed=diag.absorbed_J,
+                    energy__viscous=diag.viscous_J,
                     probes__uz=solver.probe_uz,
                 )
             energy_ref = max(energy_ref, abs(diag.external_work_J))

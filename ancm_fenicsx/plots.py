@@ -1,0 +1,135 @@
+"""Figures in the style of the paper, made after a run from its ``history.h5`` (rank 0 only).
+
+``python -m ancm_fenicsx.plots results/case1-ancm [--out DIR]`` writes ``force.png`` (the
+paper's Fig. 4: applied, surface and analytical force, the empirical peak and the experiment's
+peak time) and ``displacement.png`` (Fig. 6: u_z at the probe radii, positive = depression).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from .load import empirical_peak_force_N
+
+__all__ = ["EXPERIMENT_PEAK_TIME_S", "load_history", "plot_displacements", "plot_forces"]
+
+#: The experiment's peak-force time (paper Fig. 4 caption) [s].
+EXPERIMENT_PEAK_TIME_S = 0.45e-3
+
+_COLORS = ["#000000", "#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#8c564b"]
+
+
+def load_history(run_dir: str | Path) -> dict:
+    """Read a run's ``history.h5`` into plain arrays and its attributes."""
+    import h5py
+
+    with h5py.File(Path(run_dir) / "history.h5", "r") as f:
+        data = {name: f[name][()] for name in _walk(f)}
+        data["attrs"] = {k: (v.item() if hasattr(v, "item") and np.ndim(v) == 0 else v)
+                         for k, v in f.attrs.items()}
+    return data
+
+
+def _walk(group, prefix=""):
+    import h5py
+
+    for key, item in group.items():
+        name = f"{prefix}{key}"
+        if isinstance(item, h5py.Dataset):
+            yield name
+        else:
+            yield from _walk(item, name + "/")
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3})
+    return plt
+
+
+def plot_forces(runs: dict[str, dict], path: str | Path, title: str = "") -> Path:
+    """Contact force against time (paper Fig. 4) for one or more runs (label -> history)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    first = next(iter(runs.values()))
+    t_ms = first["time"] * 1e3
+    ax.plot(t_ms, first["force/analytical"], "k:", lw=1.5, label="analytical, eq. (4)")
+    styles = iter([("-", "#d62728"), ("--", "#1f77b4"), ("-.", "#2ca02c"), ("-", "#9467bd")])
+    for label, h in runs.items():
+        ls, col = next(styles)
+        ax.plot(h["time"] * 1e3, h["force/surface"], ls, color=col, lw=1.6,
+                label=f"{label}: surface force")
+        if "force/applied" in h and label.lower().startswith("ancm"):
+            ax.plot(h["time"] * 1e3, h["force/applied"], ls, color=col, lw=0.8, alpha=0.5,
+                    label=f"{label}: applied load")
+    a = first["attrs"]
+    f_emp = empirical_peak_force_N(a["droplet.density_kg_m3"], a["droplet.speed_m_s"],
+                                   a["droplet.radius_m"])
+    ax.axhline(f_emp, color="0.4", lw=1.0, ls="--")
+    ax.text(t_ms[-1], f_emp, f"empirical peak 3.36 $\\rho U_0^2 R_0^2$ = {f_emp:.4f} N",
+            ha="right", va="bottom", fontsize=8, color="0.3")
+    ax.axvline(EXPERIMENT_PEAK_TIME_S * 1e3, color="0.4", lw=1.0, ls="-.")
+    ax.text(EXPERIMENT_PEAK_TIME_S * 1e3, ax.get_ylim()[0], " experiment peak 0.45 ms",
+            rotation=90, va="bottom", fontsize=8, color="0.3")
+    ax.set_xlabel("time T [ms]")
+    ax.set_ylabel("contact force F [N]")
+    ax.set_xlim(0, t_ms[-1])
+    ax.set_title(title or "Contact force on the impact face")
+    ax.legend(fontsize=8, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_displacements(runs: dict[str, dict], path: str | Path, title: str = "") -> Path:
+    """u_z at the probe radii against time (paper Fig. 6); one line style per run."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    styles = iter(["-", "--", "-.", ":"])
+    for label, h in runs.items():
+        ls = next(styles)
+        radii = h["probes/radius"]
+        for j, r in enumerate(radii):
+            ax.plot(h["time"] * 1e3, h["probes/uz"][:, j] * 1e6, ls, color=_COLORS[j % 6], lw=1.4,
+                    label=f"{label}: r = {r * 1e3:.1f} mm")
+    ax.axhline(0.0, color="0.5", lw=0.6)
+    ax.set_xlabel("time T [ms]")
+    ax.set_ylabel("vertical displacement $u_z$ [µm]  (positive = depression)")
+    ax.set_title(title or "Surface displacement at the probe radii")
+    ax.legend(fontsize=7, ncol=2 if len(runs) > 1 else 1, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return Path(path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="figures of one run")
+    parser.add_argument("run_dir")
+    parser.add_argument("--out", default=None, help="folder for the PNGs (default: run_dir)")
+    args = parser.parse_args(argv)
+    h = load_history(args.run_dir)
+    out = Path(args.out or args.run_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    model = str(h["attrs"].get("model", "ancm")).upper()
+    name = h["attrs"].get("case.name", "")
+    e = h["attrs"].get("substrate.youngs_modulus_Pa", float("nan"))
+    sub = f"{name}, E = {e:,.0f} Pa"
+    for p in (
+        plot_forces({model: h}, out / "force.png", f"{model} contact force ({sub})"),
+        plot_displacements({model: h}, out / "displacement.png", f"{model} surface displacement ({sub})"),
+    ):
+        print(f"wrote {p}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
