@@ -176,9 +176,7 @@ def validate_case(raw: dict[str, Any], source: str = "<case>") -> Case:
     sections: dict[str, dict[str, Any]] = {}
     for section in raw:
         if section not in SCHEMA:
-            raise CaseError(
-                f"{source}: unknown section [{section}] (known: {', '.join(SCHEMA)})"
-            )
+            raise CaseError(f"{source}: unknown section [{section}] (known: {', '.join(SCHEMA)})")
     for section, keys in SCHEMA.items():
         given = raw.get(section, {})
         if not isinstance(given, dict):

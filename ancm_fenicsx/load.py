@@ -361,7 +361,7 @@ def _interp_or_zero(x, xp, fp, out):  # pragma: no cover - numba
 
 
 def write_table(load: PressureLoad, t_s: np.ndarray, r_m: np.ndarray, path: str | Path) -> Path:
-    """Tabulate ``load`` on the grid (t_s x r_m) into a CSV or HDF5 file readable by TabulatedLoad."""
+    """Tabulate ``load`` on the grid (t_s x r_m) into a CSV or HDF5 file (see TabulatedLoad)."""
     path = Path(path)
     p = np.array([load.pressure_Pa(r_m, float(t)) for t in t_s])
     if path.suffix.lower() in (".h5", ".hdf5"):

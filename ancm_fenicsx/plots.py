@@ -28,8 +28,10 @@ def load_history(run_dir: str | Path) -> dict:
 
     with h5py.File(Path(run_dir) / "history.h5", "r") as f:
         data = {name: f[name][()] for name in _walk(f)}
-        data["attrs"] = {k: (v.item() if hasattr(v, "item") and np.ndim(v) == 0 else v)
-                         for k, v in f.attrs.items()}
+        data["attrs"] = {
+            k: (v.item() if hasattr(v, "item") and np.ndim(v) == 0 else v)
+            for k, v in f.attrs.items()
+        }
     return data
 
 
@@ -64,20 +66,48 @@ def plot_forces(runs: dict[str, dict], path: str | Path, title: str = "") -> Pat
     styles = iter([("-", "#d62728"), ("--", "#1f77b4"), ("-.", "#2ca02c"), ("-", "#9467bd")])
     for label, h in runs.items():
         ls, col = next(styles)
-        ax.plot(h["time"] * 1e3, h["force/surface"], ls, color=col, lw=1.6,
-                label=f"{label}: surface force")
+        ax.plot(
+            h["time"] * 1e3,
+            h["force/surface"],
+            ls,
+            color=col,
+            lw=1.6,
+            label=f"{label}: surface force",
+        )
         if "force/applied" in h and label.lower().startswith("ancm"):
-            ax.plot(h["time"] * 1e3, h["force/applied"], ls, color=col, lw=0.8, alpha=0.5,
-                    label=f"{label}: applied load")
+            ax.plot(
+                h["time"] * 1e3,
+                h["force/applied"],
+                ls,
+                color=col,
+                lw=0.8,
+                alpha=0.5,
+                label=f"{label}: applied load",
+            )
     a = first["attrs"]
-    f_emp = empirical_peak_force_N(a["droplet.density_kg_m3"], a["droplet.speed_m_s"],
-                                   a["droplet.radius_m"])
+    f_emp = empirical_peak_force_N(
+        a["droplet.density_kg_m3"], a["droplet.speed_m_s"], a["droplet.radius_m"]
+    )
     ax.axhline(f_emp, color="0.4", lw=1.0, ls="--")
-    ax.text(t_ms[-1], f_emp, f"empirical peak 3.36 $\\rho U_0^2 R_0^2$ = {f_emp:.4f} N",
-            ha="right", va="bottom", fontsize=8, color="0.3")
+    ax.text(
+        t_ms[-1],
+        f_emp,
+        f"empirical peak 3.36 $\\rho U_0^2 R_0^2$ = {f_emp:.4f} N",
+        ha="right",
+        va="bottom",
+        fontsize=8,
+        color="0.3",
+    )
     ax.axvline(EXPERIMENT_PEAK_TIME_S * 1e3, color="0.4", lw=1.0, ls="-.")
-    ax.text(EXPERIMENT_PEAK_TIME_S * 1e3, ax.get_ylim()[0], " experiment peak 0.45 ms",
-            rotation=90, va="bottom", fontsize=8, color="0.3")
+    ax.text(
+        EXPERIMENT_PEAK_TIME_S * 1e3,
+        ax.get_ylim()[0],
+        " experiment peak 0.45 ms",
+        rotation=90,
+        va="bottom",
+        fontsize=8,
+        color="0.3",
+    )
     ax.set_xlabel("time T [ms]")
     ax.set_ylabel("contact force F [N]")
     ax.set_xlim(0, t_ms[-1])
@@ -98,8 +128,14 @@ def plot_displacements(runs: dict[str, dict], path: str | Path, title: str = "")
         ls = next(styles)
         radii = h["probes/radius"]
         for j, r in enumerate(radii):
-            ax.plot(h["time"] * 1e3, h["probes/uz"][:, j] * 1e6, ls, color=_COLORS[j % 6], lw=1.4,
-                    label=f"{label}: r = {r * 1e3:.1f} mm")
+            ax.plot(
+                h["time"] * 1e3,
+                h["probes/uz"][:, j] * 1e6,
+                ls,
+                color=_COLORS[j % 6],
+                lw=1.4,
+                label=f"{label}: r = {r * 1e3:.1f} mm",
+            )
     ax.axhline(0.0, color="0.5", lw=0.6)
     ax.set_xlabel("time T [ms]")
     ax.set_ylabel("vertical displacement $u_z$ [µm]  (positive = depression)")
@@ -125,7 +161,9 @@ def main(argv: list[str] | None = None) -> int:
     sub = f"{name}, E = {e:,.0f} Pa"
     for p in (
         plot_forces({model: h}, out / "force.png", f"{model} contact force ({sub})"),
-        plot_displacements({model: h}, out / "displacement.png", f"{model} surface displacement ({sub})"),
+        plot_displacements(
+            {model: h}, out / "displacement.png", f"{model} surface displacement ({sub})"
+        ),
     ):
         print(f"wrote {p}")
     return 0

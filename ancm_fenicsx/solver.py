@@ -206,7 +206,10 @@ def _centre_gradients(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
     grad = np.einsum("kj,eji->eki", dN, inv)
     vol = np.abs(np.linalg.det(jac))  # exact for parallelepipeds, centre rule otherwise
     areas = np.stack(
-        [np.linalg.norm(np.cross(jac[:, :, a], jac[:, :, b]), axis=1) for a, b in ((0, 1), (1, 2), (0, 2))],
+        [
+            np.linalg.norm(np.cross(jac[:, :, a], jac[:, :, b]), axis=1)
+            for a, b in ((0, 1), (1, 2), (0, 2))
+        ],
         axis=1,
     )
     return grad, vol, areas.max(axis=1)
@@ -254,11 +257,14 @@ class ExplicitSolver:
         probe_points_m: np.ndarray | None = None,
         bulk_viscosity: float = 0.0,
     ):
-        for name, value in (("boundary_sides", boundary_sides), ("boundary_bottom", boundary_bottom)):
+        for name, value in (
+            ("boundary_sides", boundary_sides),
+            ("boundary_bottom", boundary_bottom),
+        ):
             if value not in ("absorbing", "fixed"):
                 raise ValueError(f"{name} must be 'absorbing' or 'fixed', got {value!r}")
         if volumetric_integration not in ("reduced", "full"):
-            raise ValueError(f"volumetric_integration must be 'reduced' or 'full'")
+            raise ValueError("volumetric_integration must be 'reduced' or 'full'")
         self.mesh, self.comm, self.facet_tags = mesh, mesh.comm, facet_tags
         self.material, self.load = material, load
         self.quarter = quarter
@@ -274,7 +280,9 @@ class ExplicitSolver:
         # ---- forms: stiffness (selective reduced integration), lumped mass, dashpots
         u, w = ufl.TrialFunction(V), ufl.TestFunction(V)
         dx_full = ufl.dx(metadata={"quadrature_degree": 2})
-        dx_vol = ufl.dx(metadata={"quadrature_degree": 1 if volumetric_integration == "reduced" else 2})
+        dx_vol = ufl.dx(
+            metadata={"quadrature_degree": 1 if volumetric_integration == "reduced" else 2}
+        )
 
         def dev_eps(q):
             e = ufl.sym(ufl.grad(q))
@@ -396,8 +404,9 @@ class ExplicitSolver:
         x = self.u_fn.x.array  # use the (zero) displacement as scratch, restored below
         x[: self.n_own] = (np.sin(seed.ravel()) * 43758.5453) % 1.0 - 0.5
         x[: self.n_own] *= self.free
-        lam, lam_old, it = 0.0, -1.0, 0
-        for it in range(1, max_iterations + 1):
+        lam, lam_old, iterations = 0.0, -1.0, 0
+        while iterations < max_iterations:
+            iterations += 1
             self.K.mult(self.u_vec, self.Ku_vec)
             num = comm.allreduce(float(self.u @ self.Ku), MPI.SUM)
             den = comm.allreduce(float(self.u @ (self.m * self.u)), MPI.SUM)
@@ -419,7 +428,7 @@ class ExplicitSolver:
             courant_s=h / self.material.p_wave_speed_m_s,
             power_s=2.0 / math.sqrt(lam),
             gershgorin_s=2.0 / math.sqrt(bound),
-            power_iterations=it,
+            power_iterations=iterations,
             damping_ratio=self.bulk_viscosity,
         )
 
@@ -513,9 +522,15 @@ class ExplicitSolver:
             self.v_fn.x.scatter_forward()
             self.fbv_fn.x.array[:] = 0.0
             _bulk_viscous_force(
-                self.v_fn.x.array, self._cell_dofs, self._bv_grad, self._bv_coeff, self.fbv_fn.x.array
+                self.v_fn.x.array,
+                self._cell_dofs,
+                self._bv_grad,
+                self._bv_coeff,
+                self.fbv_fn.x.array,
             )
-            self.fbv_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
+            self.fbv_vec.ghostUpdate(
+                addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE
+            )
         np.subtract(f, self.Ku, out=tmp)
         tmp -= fbv
         tmp *= dt

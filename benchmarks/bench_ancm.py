@@ -98,18 +98,24 @@ def main() -> int:
     bandwidth = measure_bandwidth(comm)
     rows = [bench(case, comm, m == "quarter", args.steps) for m in args.models.split(",")]
     if comm.rank == 0:
-        print(f"case {case['case']['name']}, {comm.size} rank(s), {args.steps} timed steps; "
-              f"measured memory bandwidth {bandwidth / 1e9:.1f} GB/s (c = a + b, all ranks)")
-        head = (f"{'model':8s} {'cells':>9s} {'dofs':>10s} {'nnz':>11s} {'setup s':>8s} "
-                f"{'dt us':>6s} {'steps':>6s} {'ms/step':>8s} {'3 ms run':>9s} "
-                f"{'MB/step':>8s} {'floor ms':>8s} {'of floor':>8s}")
+        print(
+            f"case {case['case']['name']}, {comm.size} rank(s), {args.steps} timed steps; "
+            f"measured memory bandwidth {bandwidth / 1e9:.1f} GB/s (c = a + b, all ranks)"
+        )
+        head = (
+            f"{'model':8s} {'cells':>9s} {'dofs':>10s} {'nnz':>11s} {'setup s':>8s} "
+            f"{'dt us':>6s} {'steps':>6s} {'ms/step':>8s} {'3 ms run':>9s} "
+            f"{'MB/step':>8s} {'floor ms':>8s} {'of floor':>8s}"
+        )
         print(head)
         for r in rows:
             floor = r["traffic_B"] / bandwidth
-            print(f"{r['model']:8s} {r['cells']:9,d} {r['dofs']:10,d} {r['nnz']:11,.0f} "
-                  f"{r['setup_s']:8.1f} {r['dt_s'] * 1e6:6.3f} {r['steps_3ms']:6d} "
-                  f"{r['per_step_s'] * 1e3:8.2f} {r['run_s']:8.0f}s {r['traffic_B'] / 1e6:8.0f} "
-                  f"{floor * 1e3:8.2f} {r['per_step_s'] / floor:7.2f}x")
+            print(
+                f"{r['model']:8s} {r['cells']:9,d} {r['dofs']:10,d} {r['nnz']:11,.0f} "
+                f"{r['setup_s']:8.1f} {r['dt_s'] * 1e6:6.3f} {r['steps_3ms']:6d} "
+                f"{r['per_step_s'] * 1e3:8.2f} {r['run_s']:8.0f}s {r['traffic_B'] / 1e6:8.0f} "
+                f"{floor * 1e3:8.2f} {r['per_step_s'] / floor:7.2f}x"
+            )
         print("paper (ABAQUS/Explicit, 16 cores, AMD Threadripper PRO 5975WX): ANCM 12 min")
     return 0
 

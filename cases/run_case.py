@@ -25,12 +25,17 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("case", help="TOML case file (cases/case1.toml ... case5.toml)")
     parser.add_argument("--model", default="ancm", choices=MODELS, help="which model to run")
-    parser.add_argument("--out", default=None, help="output folder (default results/<case>-<model>)")
+    parser.add_argument(
+        "--out", default=None, help="output folder (default results/<case>-<model>)"
+    )
     parser.add_argument("--quarter", action="store_true", help="quarter model on symmetry planes")
     parser.add_argument("--t-end", type=float, default=None, metavar="SECONDS")
     parser.add_argument("--max-steps", type=int, default=None, metavar="N")
     parser.add_argument(
-        "--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
         help="override a case parameter (repeatable), e.g. --set substrate.youngs_modulus_Pa=2e4",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress output")

@@ -28,7 +28,11 @@ def test_case_files_hold_the_papers_tables(i):
 
 
 def test_override_parsing():
-    assert parse_override("substrate.youngs_modulus_Pa=2e4") == ("substrate", "youngs_modulus_Pa", 2e4)
+    assert parse_override("substrate.youngs_modulus_Pa=2e4") == (
+        "substrate",
+        "youngs_modulus_Pa",
+        2e4,
+    )
     assert parse_override("substrate.boundary=fixed") == ("substrate", "boundary", "fixed")
     assert parse_override("run.probe_radii_m=[0, 1e-3]") == ("run", "probe_radii_m", [0, 1e-3])
     case = load_case(REPO / "cases/case1.toml", ["substrate.youngs_modulus_Pa=12000"])

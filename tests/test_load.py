@@ -8,8 +8,6 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from ancm_fenicsx.outputs import trapezoid
-
 from ancm_fenicsx.load import (
     FORCE_COEFF_A,
     FORCE_COEFF_B,
@@ -24,6 +22,7 @@ from ancm_fenicsx.load import (
     r_max_nondim,
     write_table,
 )
+from ancm_fenicsx.outputs import trapezoid
 
 TABLE1 = dict(radius_m=1.5e-3, speed_m_s=2.0, density_kg_m3=815.546)
 END_NONDIM = 1.39e-3 * 2.0 / 1.5e-3  # the paper's 1.39 ms in units of R0/U0

@@ -66,9 +66,18 @@ def test_case1_writes_all_outputs(shared_tmp, quarter):
     # the applied resultant follows eq. (4) (coarse face: 3 x 3 points on 375 um quads)
     assert fa[-1] == pytest.approx(fan[-1], rel=0.1)
     summary = json.loads((out / "summary.json").read_text())
-    for key in ("peak_applied_force_N", "peak_surface_force_N", "peak_surface_force_time_s",
-                "energy_balance_error", "n_cells", "n_dofs", "n_steps", "dt_s", "wall_time_s",
-                "ranks"):
+    for key in (
+        "peak_applied_force_N",
+        "peak_surface_force_N",
+        "peak_surface_force_time_s",
+        "energy_balance_error",
+        "n_cells",
+        "n_dofs",
+        "n_steps",
+        "dt_s",
+        "wall_time_s",
+        "ranks",
+    ):
         assert key in summary
     assert len(summary["probes"]) == 5 and summary["energy_balance_error"] < 1e-10
     xdmf = (out / "fields.xdmf").read_text()
@@ -77,16 +86,28 @@ def test_case1_writes_all_outputs(shared_tmp, quarter):
 
 
 def test_bad_case_file_exits_with_its_error(shared_tmp, capsys, comm):
-    argv = [str(REPO / "cases/case1.toml"), "--out", str(shared_tmp / "bad"),
-            "--set", "substrate.poisson_ratio=0.5"]
+    argv = [
+        str(REPO / "cases/case1.toml"),
+        "--out",
+        str(shared_tmp / "bad"),
+        "--set",
+        "substrate.poisson_ratio=0.5",
+    ]
     assert run_case_main(argv) == 2
     if comm.rank == 0:
         assert "poisson_ratio = 0.5" in capsys.readouterr().err
 
 
 def test_time_step_above_limit_exits_with_its_error(shared_tmp, capsys, comm):
-    argv = [str(REPO / "cases/case1.toml"), "--out", str(shared_tmp / "dt"), "--t-end", "1e-4",
-            "--set", "run.dt_s=1e-4"]
+    argv = [
+        str(REPO / "cases/case1.toml"),
+        "--out",
+        str(shared_tmp / "dt"),
+        "--t-end",
+        "1e-4",
+        "--set",
+        "run.dt_s=1e-4",
+    ]
     for item in COARSE:
         argv += ["--set", item]
     assert run_case_main(argv) == 2

@@ -35,8 +35,19 @@ def run(solver, n_steps, dt=None):
     rows = []
     for _ in range(n_steps):
         d = solver.step()
-        rows.append([d.time_s, d.force_applied_N, d.force_surface_N, d.kinetic_J, d.strain_J,
-                     d.external_work_J, d.absorbed_J, d.viscous_J, *solver.probe_uz])
+        rows.append(
+            [
+                d.time_s,
+                d.force_applied_N,
+                d.force_surface_N,
+                d.kinetic_J,
+                d.strain_J,
+                d.external_work_J,
+                d.absorbed_J,
+                d.viscous_J,
+                *solver.probe_uz,
+            ]
+        )
     return np.array(rows)
 
 
@@ -47,21 +58,33 @@ def ufl_eq2_pressure(mesh, load: AnalyticalLoad, t_s: float):
     r2 = (x[0] ** 2 + x[1] ** 2) / load.radius_m**2
     s = ufl.max_value(3 * t - r2, 1e-12)
     p = -(2 / math.pi**2) * r2 / s + (3 / math.pi) / ufl.sqrt(s)
-    return load.pressure_scale_Pa * ufl.conditional(ufl.le(r2, t * (3 - 16 / (3 * math.pi**2))), p, 0)
+    return load.pressure_scale_Pa * ufl.conditional(
+        ufl.le(r2, t * (3 - 16 / (3 * math.pi**2))), p, 0
+    )
 
 
 @pytest.mark.parametrize("quarter", [False, True])
 @pytest.mark.parametrize("t_s", [0.05e-3, 0.4e-3, 1.2e-3])
 def test_face_quadrature_equals_ufl_assembly(comm, quarter, t_s):
-    solver = make_solver(comm, (8e-3, 8e-3, 1e-3), (250e-6, 250e-6), quarter, load=CASE1_LOAD,
-                         load_quadrature_degree=4)
+    solver = make_solver(
+        comm,
+        (8e-3, 8e-3, 1e-3),
+        (250e-6, 250e-6),
+        quarter,
+        load=CASE1_LOAD,
+        load_quadrature_degree=4,
+    )
     f = solver.f_fn
     f.x.array[:] = 0.0
     solver.face.add_forces(CASE1_LOAD, t_s, f.x.array)
     solver.f_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
     w = ufl.TestFunction(solver.V)
-    ds = ufl.Measure("ds", domain=solver.mesh, subdomain_data=solver.facet_tags,
-                     metadata={"quadrature_degree": 4})
+    ds = ufl.Measure(
+        "ds",
+        domain=solver.mesh,
+        subdomain_data=solver.facet_tags,
+        metadata={"quadrature_degree": 4},
+    )
     form = ufl_eq2_pressure(solver.mesh, CASE1_LOAD, t_s) * w[2] * ds(1)
     ref = dolfinx.fem.petsc.assemble_vector(dolfinx.fem.form(form))
     ref.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
@@ -80,9 +103,17 @@ def test_p_wave_speed(comm, nu):
     mat = ElasticMaterial(1.0e5, nu, 1000.0)
     depths = (1.5e-3, 4.5e-3)
     probes = [[0.0, 0.0, d] for d in depths]
-    solver = make_solver(comm, (8e-3, 8e-3, 8e-3), (200e-6, 200e-6), True, mat,
-                         UniformDiskLoad(100.0), boundary_sides="absorbing",
-                         boundary_bottom="absorbing", probe_points_m=probes)
+    solver = make_solver(
+        comm,
+        (8e-3, 8e-3, 8e-3),
+        (200e-6, 200e-6),
+        True,
+        mat,
+        UniformDiskLoad(100.0),
+        boundary_sides="absorbing",
+        boundary_bottom="absorbing",
+        probe_points_m=probes,
+    )
     cp = mat.p_wave_speed_m_s
     dt = solver.default_time_step(0.9)
     n = int(math.ceil((depths[1] + 1.5e-3) / cp / dt))
@@ -105,9 +136,18 @@ BLOCK = dict(size=(16e-3, 16e-3, 20e-3), h=(1e-3 / 3, 2.5e-3))  # quarter: 8 a w
 def disk_solver(comm, nu, integration="reduced", size=BLOCK["size"], h=BLOCK["h"]):
     mat = ElasticMaterial(1.0e5, nu, 1000.0)
     load = UniformDiskLoad(10.0, radius_m=1e-3)
-    return make_solver(comm, size, h, True, mat, load,
-                       boundary_sides="absorbing", boundary_bottom="fixed",
-                       volumetric_integration=integration, probe_points_m=[[0.0, 0.0, 0.0]])
+    return make_solver(
+        comm,
+        size,
+        h,
+        True,
+        mat,
+        load,
+        boundary_sides="absorbing",
+        boundary_bottom="fixed",
+        volumetric_integration=integration,
+        probe_points_m=[[0.0, 0.0, 0.0]],
+    )
 
 
 def ramped_centre_displacement(solver, ramp_periods=2, depth=BLOCK["size"][2]):
@@ -144,9 +184,15 @@ def test_full_integration_locks_at_nu_0499(comm):
 
 @pytest.mark.parametrize("bulk_viscosity", [0.0, 0.06])
 def test_energy_conserved_without_load_or_dashpots(comm, bulk_viscosity):
-    solver = make_solver(comm, (3e-3, 3e-3, 2e-3), (250e-6, 250e-6), False,
-                         boundary_sides="fixed", boundary_bottom="fixed",
-                         bulk_viscosity=bulk_viscosity)
+    solver = make_solver(
+        comm,
+        (3e-3, 3e-3, 2e-3),
+        (250e-6, 250e-6),
+        False,
+        boundary_sides="fixed",
+        boundary_bottom="fixed",
+        bulk_viscosity=bulk_viscosity,
+    )
     dt = solver.default_time_step(0.9)
     solver.set_time_step(dt)
     xyz = solver.V.tabulate_dof_coordinates()[: solver.n_own // 3]
@@ -165,8 +211,9 @@ def test_energy_conserved_without_load_or_dashpots(comm, bulk_viscosity):
 
 
 def test_energy_balance_under_load(comm):
-    solver = make_solver(comm, (6e-3, 6e-3, 2e-3), (250e-6, 250e-6), True, load=CASE1_LOAD,
-                         bulk_viscosity=0.06)
+    solver = make_solver(
+        comm, (6e-3, 6e-3, 2e-3), (250e-6, 250e-6), True, load=CASE1_LOAD, bulk_viscosity=0.06
+    )
     rows = run(solver, 400)
     ke, se, w, d, b = rows[:, 3], rows[:, 4], rows[:, 5], rows[:, 6], rows[:, 7]
     assert w.max() > 0 and d.max() > 0 and b.max() > 0
@@ -174,8 +221,11 @@ def test_energy_balance_under_load(comm):
 
 
 def test_full_and_quarter_models_agree(comm):
-    kw = dict(load=CASE1_LOAD, bulk_viscosity=0.06,
-              probe_points_m=[[r, 0.0, 0.0] for r in (0.0, 0.5e-3, 1e-3)])
+    kw = dict(
+        load=CASE1_LOAD,
+        bulk_viscosity=0.06,
+        probe_points_m=[[r, 0.0, 0.0] for r in (0.0, 0.5e-3, 1e-3)],
+    )
     full = make_solver(comm, (6e-3, 6e-3, 2e-3), (250e-6, 250e-6), False, **kw)
     quarter = make_solver(comm, (6e-3, 6e-3, 2e-3), (250e-6, 250e-6), True, **kw)
     dt = min(full.default_time_step(), quarter.default_time_step())
@@ -191,7 +241,9 @@ def test_one_and_two_ranks_agree(comm):
         pytest.skip("compares COMM_SELF with COMM_WORLD: runs in the 2-rank session")
     kw = dict(load=CASE1_LOAD, bulk_viscosity=0.06, probe_points_m=[[0.0, 0, 0], [1e-3, 0, 0]])
     dt = 1.5e-6
-    serial = run(make_solver(MPI.COMM_SELF, (6e-3, 6e-3, 2e-3), (250e-6, 250e-6), True, **kw), 300, dt)
+    serial = run(
+        make_solver(MPI.COMM_SELF, (6e-3, 6e-3, 2e-3), (250e-6, 250e-6), True, **kw), 300, dt
+    )
     parallel = run(make_solver(comm, (6e-3, 6e-3, 2e-3), (250e-6, 250e-6), True, **kw), 300, dt)
     for col in range(1, serial.shape[1]):
         scale = np.abs(serial[:, col]).max()
@@ -208,8 +260,9 @@ def test_time_step_above_limit_is_refused(comm):
 def test_stable_limit_is_sharp(comm):
     # the power-iteration limit is real: 5 % above it the block diverges, just below it the
     # energy stays put; Gershgorin's bound is rigorous, hence never above it
-    solver = make_solver(comm, (2e-3, 2e-3, 1e-3), (250e-6, 250e-6),
-                         boundary_sides="fixed", boundary_bottom="fixed")
+    solver = make_solver(
+        comm, (2e-3, 2e-3, 1e-3), (250e-6, 250e-6), boundary_sides="fixed", boundary_bottom="fixed"
+    )
     st = solver.stable
     assert st.gershgorin_s <= st.power_s
     xyz = solver.V.tabulate_dof_coordinates()[: solver.n_own // 3]
@@ -242,8 +295,9 @@ def test_bulk_viscous_kernel_equals_ufl_form(comm):
     le.x.array[dofs] = span[:, 0]  # box cells: V / A_max is the shortest side
     u, w = ufl.TrialFunction(solver.V), ufl.TestFunction(solver.V)
     c = 0.06 * mat.density_kg_m3 * mat.p_wave_speed_m_s * le
-    B = dolfinx.fem.petsc.assemble_matrix(dolfinx.fem.form(
-        c * ufl.div(u) * ufl.div(w) * ufl.dx(metadata={"quadrature_degree": 1})))
+    B = dolfinx.fem.petsc.assemble_matrix(
+        dolfinx.fem.form(c * ufl.div(u) * ufl.div(w) * ufl.dx(metadata={"quadrature_degree": 1}))
+    )
     B.assemble()
     v = dolfinx.fem.Function(solver.V)
     xyz = solver.V.tabulate_dof_coordinates()
@@ -251,8 +305,9 @@ def test_bulk_viscous_kernel_equals_ufl_form(comm):
     ref = B.createVecLeft()
     B.mult(compat.petsc_vector(v), ref)
     solver.fbv_fn.x.array[:] = 0.0
-    _bulk_viscous_force(v.x.array, solver._cell_dofs, solver._bv_grad, solver._bv_coeff,
-                        solver.fbv_fn.x.array)
+    _bulk_viscous_force(
+        v.x.array, solver._cell_dofs, solver._bv_grad, solver._bv_coeff, solver.fbv_fn.x.array
+    )
     solver.fbv_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
     diff = comm.allreduce(float(np.abs(solver.f_bv - ref.array).max()), MPI.MAX)
     scale = comm.allreduce(float(np.abs(ref.array).max()), MPI.MAX)
