@@ -325,7 +325,8 @@ def run_ancm(
             f"  {status}: {history.n - 1} steps in {wall:.1f} s "
             f"({summary['seconds_per_step'] * 1e3:.2f} ms/step); peak surface force "
             f"{summary['peak_surface_force_N']:.4g} N at "
-            f"{summary['peak_surface_force_time_s'] * 1e3:.3f} ms; energy balance error {summary['energy_balance_error']:.2e}; outputs in {out}"
+            f"{summary['peak_surface_force_time_s'] * 1e3:.3f} ms; "
+            f"energy balance error {summary['energy_balance_error']:.2e}; outputs in {out}"
         )
     summary = comm.bcast(summary, root=0)
     if not complete:
