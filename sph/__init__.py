@@ -1,0 +1,63 @@
+"""Weakly-compressible SPH droplet (numba) and the penalty contact used for FE coupling.
+
+Modules (one responsibility each, PySPH-like layering):
+
+* :mod:`sph.kernel` - Wendland C2 kernel and gradient (3D),
+* :mod:`sph.eos` - Tait equation of state,
+* :mod:`sph.nnps` - cell-linked-list neighbour search,
+* :mod:`sph.equations` - continuity + delta-SPH, momentum, viscosity,
+* :mod:`sph.integrator` - kick-drift-kick velocity Verlet,
+* :mod:`sph.droplet` - initial particle sets,
+* :mod:`sph.contact` - particle / bilinear quad-surface penalty contact,
+* :mod:`sph.solver` - :class:`DropletSolver` and :class:`SPHParameters`,
+* :mod:`sph.rigid` - impact on a rigid flat wall,
+* :mod:`sph.coupling` - sub-cycling the droplet within a structural step.
+
+See docs/sph.md.
+
+Importing the package sets ``OMP_WAIT_POLICY=PASSIVE`` unless it is already set: with
+numba's OpenMP threading layer and GNU libgomp's default spin-then-sleep barrier, every
+parallel loop costs several milliseconds as soon as another process competes for the cores
+(e.g. two MPI ranks on a 2-core machine), which made a step 100x slower than its arithmetic.
+It only takes effect if libgomp has not been loaded yet (numba loads it at the first parallel
+call).
+"""
+
+import os as _os
+
+_os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+from .contact import (
+    ContactLaw,
+    ContactResult,
+    QuadBins,
+    build_quad_bins,
+    compute_contact,
+    flat_quad_grid,
+    quad_normals,
+)
+from .coupling import CouplingStep, SurfaceCoupling
+from .droplet import ParticleSet, make_block, make_droplet
+from .rigid import RigidWallResult, empirical_peak_force_N, run_rigid_wall
+from .solver import DropletSolver, ExternalForce, SPHParameters
+
+__all__ = [
+    "ContactLaw",
+    "ContactResult",
+    "QuadBins",
+    "build_quad_bins",
+    "compute_contact",
+    "flat_quad_grid",
+    "quad_normals",
+    "CouplingStep",
+    "SurfaceCoupling",
+    "ParticleSet",
+    "make_block",
+    "make_droplet",
+    "RigidWallResult",
+    "empirical_peak_force_N",
+    "run_rigid_wall",
+    "DropletSolver",
+    "ExternalForce",
+    "SPHParameters",
+]

@@ -1,0 +1,495 @@
+r"""Weakly-compressible SPH equations (pair terms and the fused particle loop).
+
+Notation: particle ``i`` and its neighbour ``j``, ``x_ij = x_i - x_j``, ``v_ij = v_i - v_j``,
+``r = |x_ij|``, ``grad_i W_ij`` the Wendland C2 gradient (:mod:`sph.kernel`), ``m`` mass,
+``rho`` density, ``p`` the Tait pressure (:mod:`sph.eos`), ``V_j = m_j / rho_j``,
+``h`` the smoothing length, ``c0`` the numerical sound speed and ``eta^2 = 0.01 h^2``.
+
+Each pair term is its own ``njit`` function (PySPH-style "equations"); they are fused into two
+loops over particles: :func:`continuity_rates` (density rate; it also stores each particle's
+neighbour list) and :func:`momentum_rates` (acceleration, over the stored lists). There are
+two passes because the time integrator (:mod:`sph.integrator`) updates the density with the
+new half-step velocity before the pressure force is evaluated. In each loop a particle's
+sums are accumulated by the thread that owns the particle, in a fixed neighbour order (no
+atomics, no reductions), so results are bitwise independent of the number of threads. No
+``fastmath``.
+
+Equations (summed over the neighbours ``j`` of ``i``):
+
+* continuity with delta-SPH density diffusion (Molteni & Colagrossi 2009, *not* the
+  Antuono et al. 2010 gradient-corrected variant; see :func:`continuity_pair` and
+  :func:`delta_sph_pair`),
+* momentum with the symmetric pressure gradient (Monaghan 1992, :func:`pressure_pair`),
+* laminar viscosity of Morris, Fox & Zhu (1997) (:func:`morris_viscosity_pair`),
+* optional Monaghan (1992) artificial viscosity (:func:`artificial_viscosity_pair`).
+
+Body forces and external (contact) forces are added by :mod:`sph.solver`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+from numba import njit, prange
+
+from .eos import tait_pressure
+from .kernel import KERNEL_SUPPORT_RADIUS, wendland_c2_gradient_constant
+from .nnps import build_cell_list, neighbour_lists
+
+__all__ = [
+    "continuity_pair",
+    "delta_sph_pair",
+    "pressure_pair",
+    "morris_viscosity_pair",
+    "artificial_viscosity_pair",
+    "continuity_rates",
+    "momentum_rates",
+    "fluid_rates",
+    "pressures",
+]
+
+
+@njit(inline="always")
+def continuity_pair(
+    m_j: float, vxij: float, vyij: float, vzij: float, gx: float, gy: float, gz: float
+) -> float:
+    r"""Continuity equation pair term ``m_j v_ij . grad_i W_ij``.
+
+    .. math:: \frac{d\rho_i}{dt} = \sum_j m_j \, \mathbf{v}_{ij} \cdot \nabla_i W_{ij}
+
+    Reference: J. J. Monaghan, "Smoothed particle hydrodynamics", Annu. Rev. Astron.
+    Astrophys. 30 (1992) 543-574, eq. (2.16).
+
+    Args:
+        m_j: Neighbour mass (kg).
+        vxij: x-component of ``v_i - v_j`` (m/s).
+        vyij: y-component of ``v_i - v_j`` (m/s).
+        vzij: z-component of ``v_i - v_j`` (m/s).
+        gx: x-component of ``grad_i W_ij`` (1/m^4).
+        gy: y-component of ``grad_i W_ij`` (1/m^4).
+        gz: z-component of ``grad_i W_ij`` (1/m^4).
+
+    Returns:
+        Contribution to ``d rho_i / dt`` (kg/m^3/s).
+    """
+    return m_j * (vxij * gx + vyij * gy + vzij * gz)
+
+
+@njit(inline="always")
+def delta_sph_pair(coef: float, rho_i: float, rho_j: float, vol_j: float, f_ij: float) -> float:
+    r"""Molteni & Colagrossi (2009) density-diffusion ("delta-SPH") pair term.
+
+    .. math::
+
+        D_i = \delta h c_0 \sum_j \psi_{ij} \cdot \nabla_i W_{ij} V_j, \qquad
+        \psi_{ij} = 2 (\rho_j - \rho_i) \frac{\mathbf{x}_j - \mathbf{x}_i}{|\mathbf{x}_{ij}|^2}.
+
+    With ``grad_i W_ij = F_ij x_ij`` (``F_ij = dW/dr / r <= 0``) the pair term is exactly
+    ``2 delta h c0 (rho_j - rho_i) (-F_ij) V_j`` (the ``r^2`` cancels, no ``eta^2`` is
+    needed). It is zero for a uniform density, so a free surface at rest with
+    ``rho = rho0`` produces no spurious diffusion. Antuono et al.'s (2010) renormalised
+    density-gradient correction is not used: there is no gravity (no hydrostatic density
+    gradient) in the droplet problem, which is what that correction is for.
+
+    Reference: D. Molteni and A. Colagrossi, "A simple procedure to improve the pressure
+    evaluation in hydrodynamic context using the SPH", Comput. Phys. Commun. 180 (2009)
+    861-872, eq. (9).
+
+    Args:
+        coef: ``2 delta h c0`` (m^2/s), ``delta`` dimensionless (0.1 is customary).
+        rho_i: Density of ``i`` (kg/m^3).
+        rho_j: Density of ``j`` (kg/m^3).
+        vol_j: Volume ``V_j = m_j / rho_j`` of ``j`` (m^3).
+        f_ij: ``dW/dr / r`` of the pair (1/m^5), non-positive.
+
+    Returns:
+        Contribution to ``d rho_i / dt`` (kg/m^3/s).
+    """
+    return coef * (rho_j - rho_i) * (-f_ij) * vol_j
+
+
+@njit(inline="always")
+def pressure_pair(m_j: float, pr2_i: float, pr2_j: float) -> float:
+    r"""Symmetric pressure-gradient factor ``-m_j (p_i/rho_i^2 + p_j/rho_j^2)``.
+
+    .. math::
+
+        \left(\frac{d\mathbf{v}_i}{dt}\right)_p = -\sum_j m_j
+        \left(\frac{p_i}{\rho_i^2} + \frac{p_j}{\rho_j^2}\right) \nabla_i W_{ij}
+
+    The returned scalar multiplies ``grad_i W_ij``; the pair force is antisymmetric, so the
+    total momentum is conserved to round-off.
+
+    Reference: J. J. Monaghan, Annu. Rev. Astron. Astrophys. 30 (1992) 543-574, eq. (3.3).
+
+    Args:
+        m_j: Neighbour mass (kg).
+        pr2_i: ``p_i / rho_i^2`` of ``i`` (m^5/(kg s^2)).
+        pr2_j: ``p_j / rho_j^2`` of ``j``.
+
+    Returns:
+        The scalar factor (m^5/s^2 per unit kernel gradient).
+    """
+    return -m_j * (pr2_i + pr2_j)
+
+
+@njit(inline="always")
+def morris_viscosity_pair(
+    m_j: float,
+    nu_m2_s: float,
+    inv_rho_i: float,
+    inv_rho_j: float,
+    f_ij: float,
+    r2: float,
+    eta2: float,
+) -> float:
+    r"""Morris, Fox & Zhu (1997) laminar viscosity factor (multiplies ``v_ij``).
+
+    .. math::
+
+        \left(\frac{d\mathbf{v}_i}{dt}\right)_\nu = \sum_j m_j
+        \frac{(\mu_i + \mu_j)\, \mathbf{x}_{ij} \cdot \nabla_i W_{ij}}
+        {\rho_i \rho_j (|\mathbf{x}_{ij}|^2 + \eta^2)} \mathbf{v}_{ij},
+        \qquad \mu = \rho \nu, \quad \eta^2 = 0.01 h^2,
+
+    evaluated as ``m_j nu (1/rho_i + 1/rho_j) F_ij r^2 / (r^2 + eta^2) v_ij``. With
+    ``x_ij . grad_i W_ij = F_ij r^2 <= 0`` the term damps relative motion; it is
+    antisymmetric in ``(i, j)`` (momentum-conserving).
+
+    Reference: J. P. Morris, P. J. Fox and Y. Zhu, "Modeling low Reynolds number
+    incompressible flows using SPH", J. Comput. Phys. 136 (1997) 214-226, eq. (8).
+
+    Args:
+        m_j: Neighbour mass (kg).
+        nu_m2_s: Kinematic viscosity of the liquid (m^2/s).
+        inv_rho_i: ``1 / rho_i`` (m^3/kg).
+        inv_rho_j: ``1 / rho_j`` (m^3/kg).
+        f_ij: ``dW/dr / r`` of the pair (1/m^5).
+        r2: ``|x_ij|^2`` (m^2).
+        eta2: Regularisation ``0.01 h^2`` (m^2).
+
+    Returns:
+        The scalar factor (1/s) multiplying ``v_ij``.
+    """
+    return m_j * nu_m2_s * (inv_rho_i + inv_rho_j) * f_ij * r2 / (r2 + eta2)
+
+
+@njit(inline="always")
+def artificial_viscosity_pair(
+    alpha: float,
+    c0_m_s: float,
+    h_m: float,
+    m_j: float,
+    rho_i: float,
+    rho_j: float,
+    vdotx: float,
+    r2: float,
+    eta2: float,
+) -> float:
+    r"""Monaghan (1992) artificial viscosity factor (multiplies ``grad_i W_ij``).
+
+    .. math::
+
+        \left(\frac{d\mathbf{v}_i}{dt}\right)_\Pi = -\sum_j m_j \Pi_{ij} \nabla_i W_{ij},
+        \qquad \Pi_{ij} = \begin{cases}
+        \dfrac{-\alpha c_0 \mu_{ij}}{\bar\rho_{ij}}, & \mathbf{v}_{ij}\cdot\mathbf{x}_{ij} < 0\\
+        0 & \text{otherwise}\end{cases},
+        \quad \mu_{ij} = \frac{h\, \mathbf{v}_{ij}\cdot\mathbf{x}_{ij}}{|\mathbf{x}_{ij}|^2
+        + \eta^2}, \quad \bar\rho_{ij} = \frac{\rho_i + \rho_j}{2}
+
+    (``beta = 0``; the mean sound speed is the constant ``c0``). Off by default
+    (``alpha = 0``).
+
+    Reference: J. J. Monaghan, Annu. Rev. Astron. Astrophys. 30 (1992) 543-574, eq. (4.1).
+
+    Args:
+        alpha: Dimensionless coefficient.
+        c0_m_s: Numerical sound speed (m/s).
+        h_m: Smoothing length (m).
+        m_j: Neighbour mass (kg).
+        rho_i: Density of ``i`` (kg/m^3).
+        rho_j: Density of ``j`` (kg/m^3).
+        vdotx: ``v_ij . x_ij`` (m^2/s).
+        r2: ``|x_ij|^2`` (m^2).
+        eta2: Regularisation ``0.01 h^2`` (m^2).
+
+    Returns:
+        The scalar factor multiplying ``grad_i W_ij``.
+    """
+    if vdotx >= 0.0:
+        return 0.0
+    mu = h_m * vdotx / (r2 + eta2)
+    pi_ij = -alpha * c0_m_s * mu / (0.5 * (rho_i + rho_j))
+    return -m_j * pi_ij
+
+
+@njit(parallel=True)
+def pressures(
+    rho_kg_m3: npt.NDArray[np.float64], rho0_kg_m3: float, c0_m_s: float
+) -> npt.NDArray[np.float64]:
+    """Tait pressure of every particle (Pa), see :func:`sph.eos.tait_pressure`.
+
+    Args:
+        rho_kg_m3: Densities (kg/m^3), shape (N,).
+        rho0_kg_m3: Reference density (kg/m^3).
+        c0_m_s: Numerical sound speed (m/s).
+
+    Returns:
+        Pressures (Pa), shape (N,).
+    """
+    n = rho_kg_m3.shape[0]
+    out = np.empty(n)
+    for i in prange(n):
+        out[i] = tait_pressure(rho_kg_m3[i], rho0_kg_m3, c0_m_s)
+    return out
+
+
+@njit(inline="always")
+def _gradient_factor(r2, inv_h, gconst):
+    # F_ij = (dW/dr) / r of the Wendland C2 kernel (sph.kernel) with the constants hoisted.
+    t = 1.0 - 0.5 * math.sqrt(r2) * inv_h
+    return gconst * t * t * t
+
+
+@njit(parallel=True)
+def _continuity_pass(xs, vs, rhos, ms, nbr, nbr_count, h_m, c0_m_s, delta, drho):
+    n = xs.shape[0]
+    r2max = 4.0 * h_m * h_m
+    inv_h = 1.0 / h_m
+    gconst = wendland_c2_gradient_constant(h_m)
+    coef = 2.0 * delta * h_m * c0_m_s
+    vol = np.empty(n)
+    for k in prange(n):
+        vol[k] = ms[k] / rhos[k]
+    for k in prange(n):
+        xi = xs[k, 0]
+        yi = xs[k, 1]
+        zi = xs[k, 2]
+        vxi = vs[k, 0]
+        vyi = vs[k, 1]
+        vzi = vs[k, 2]
+        rho_i = rhos[k]
+        s_rho = 0.0
+        s_dif = 0.0
+        for t in range(nbr_count[k]):
+            m = nbr[k, t]
+            dx = xi - xs[m, 0]
+            dy = yi - xs[m, 1]
+            dz = zi - xs[m, 2]
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 >= r2max:
+                continue
+            # grad_i W_ij = F_ij x_ij with F_ij = (dW/dr) / r.
+            f_ij = _gradient_factor(r2, inv_h, gconst)
+            s_rho += continuity_pair(
+                ms[m],
+                vxi - vs[m, 0],
+                vyi - vs[m, 1],
+                vzi - vs[m, 2],
+                f_ij * dx,
+                f_ij * dy,
+                f_ij * dz,
+            )
+            s_dif += delta_sph_pair(coef, rho_i, rhos[m], vol[m], f_ij)
+        drho[k] = s_rho + s_dif
+
+
+@njit(parallel=True)
+def _momentum_pass(xs, vs, rhos, ps, ms, nbr, nbr_count, h_m, c0_m_s, nu_m2_s, alpha, acc):
+    n = xs.shape[0]
+    r2max = 4.0 * h_m * h_m
+    eta2 = 0.01 * h_m * h_m
+    inv_h = 1.0 / h_m
+    gconst = wendland_c2_gradient_constant(h_m)
+    pr2 = np.empty(n)
+    inv_rho = np.empty(n)
+    for k in prange(n):
+        inv_rho[k] = 1.0 / rhos[k]
+        pr2[k] = ps[k] / (rhos[k] * rhos[k])
+    for k in prange(n):
+        xi = xs[k, 0]
+        yi = xs[k, 1]
+        zi = xs[k, 2]
+        vxi = vs[k, 0]
+        vyi = vs[k, 1]
+        vzi = vs[k, 2]
+        pr2_i = pr2[k]
+        inv_rho_i = inv_rho[k]
+        s_ax = 0.0
+        s_ay = 0.0
+        s_az = 0.0
+        for t in range(nbr_count[k]):
+            m = nbr[k, t]
+            dx = xi - xs[m, 0]
+            dy = yi - xs[m, 1]
+            dz = zi - xs[m, 2]
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 >= r2max:
+                continue
+            f_ij = _gradient_factor(r2, inv_h, gconst)
+            m_j = ms[m]
+            vx = vxi - vs[m, 0]
+            vy = vyi - vs[m, 1]
+            vz = vzi - vs[m, 2]
+            fp = pressure_pair(m_j, pr2_i, pr2[m])
+            if alpha != 0.0:
+                vdotx = vx * dx + vy * dy + vz * dz
+                fp += artificial_viscosity_pair(
+                    alpha, c0_m_s, h_m, m_j, rhos[k], rhos[m], vdotx, r2, eta2
+                )
+            fv = 0.0
+            if nu_m2_s != 0.0:
+                fv = morris_viscosity_pair(m_j, nu_m2_s, inv_rho_i, inv_rho[m], f_ij, r2, eta2)
+            s_ax += f_ij * (fp * dx) + fv * vx
+            s_ay += f_ij * (fp * dy) + fv * vy
+            s_az += f_ij * (fp * dz) + fv * vz
+        acc[k, 0] = s_ax
+        acc[k, 1] = s_ay
+        acc[k, 2] = s_az
+
+
+def continuity_rates(
+    xs_m: npt.NDArray[np.float64],
+    vs_m_s: npt.NDArray[np.float64],
+    rhos_kg_m3: npt.NDArray[np.float64],
+    ms_kg: npt.NDArray[np.float64],
+    nbr: npt.NDArray[np.int32],
+    nbr_count: npt.NDArray[np.int64],
+    h_m: float,
+    c0_m_s: float,
+    delta: float,
+) -> npt.NDArray[np.float64]:
+    """Density rate (continuity + delta-SPH) of every particle.
+
+    The neighbour lists (:func:`sph.nnps.neighbour_lists`, radius ``>= 2h``) refer to
+    positions in the arrays passed here; pairs farther than ``2h`` are skipped.
+
+    Args:
+        xs_m: Positions (m), shape (N, 3).
+        vs_m_s: Velocities (m/s), shape (N, 3), same order.
+        rhos_kg_m3: Densities (kg/m^3), shape (N,), same order.
+        ms_kg: Masses (kg), shape (N,), same order.
+        nbr: Neighbour lists, shape (N, capacity).
+        nbr_count: Number of entries of each list, shape (N,).
+        h_m: Smoothing length (m).
+        c0_m_s: Numerical sound speed (m/s).
+        delta: delta-SPH coefficient (0 = plain continuity).
+
+    Returns:
+        ``d rho / dt`` (kg/m^3/s), shape (N,).
+    """
+    drho = np.empty(xs_m.shape[0])
+    _continuity_pass(
+        xs_m,
+        vs_m_s,
+        rhos_kg_m3,
+        ms_kg,
+        nbr,
+        nbr_count,
+        float(h_m),
+        float(c0_m_s),
+        float(delta),
+        drho,
+    )
+    return drho
+
+
+def momentum_rates(
+    xs_m: npt.NDArray[np.float64],
+    vs_m_s: npt.NDArray[np.float64],
+    rhos_kg_m3: npt.NDArray[np.float64],
+    ps_pa: npt.NDArray[np.float64],
+    ms_kg: npt.NDArray[np.float64],
+    nbr: npt.NDArray[np.int32],
+    nbr_count: npt.NDArray[np.int64],
+    h_m: float,
+    c0_m_s: float,
+    nu_m2_s: float,
+    alpha: float,
+) -> npt.NDArray[np.float64]:
+    """Fluid acceleration (pressure + Morris viscosity + optional AV) of every particle.
+
+    Args:
+        xs_m: Positions (m), shape (N, 3).
+        vs_m_s: Velocities (m/s), shape (N, 3), same order.
+        rhos_kg_m3: Densities (kg/m^3), shape (N,), same order.
+        ps_pa: Pressures (Pa), shape (N,), same order.
+        ms_kg: Masses (kg), shape (N,), same order.
+        nbr: Neighbour lists, shape (N, capacity).
+        nbr_count: Number of entries of each list, shape (N,).
+        h_m: Smoothing length (m).
+        c0_m_s: Numerical sound speed (m/s).
+        nu_m2_s: Kinematic viscosity (m^2/s).
+        alpha: Artificial-viscosity coefficient (0 = off).
+
+    Returns:
+        Accelerations (m/s^2), shape (N, 3).
+    """
+    acc = np.empty((xs_m.shape[0], 3))
+    _momentum_pass(
+        xs_m,
+        vs_m_s,
+        rhos_kg_m3,
+        ps_pa,
+        ms_kg,
+        nbr,
+        nbr_count,
+        float(h_m),
+        float(c0_m_s),
+        float(nu_m2_s),
+        float(alpha),
+        acc,
+    )
+    return acc
+
+
+def fluid_rates(
+    x_m: npt.NDArray[np.float64],
+    v_m_s: npt.NDArray[np.float64],
+    rho_kg_m3: npt.NDArray[np.float64],
+    mass_kg: npt.NDArray[np.float64],
+    rho0_kg_m3: float,
+    h_m: float,
+    c0_m_s: float,
+    nu_m2_s: float,
+    delta: float,
+    alpha: float,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Density rate and fluid acceleration at one state, in the caller's particle order.
+
+    Builds the cell and neighbour lists itself (for tests and tools; the solver keeps and
+    reuses its lists).
+
+    Args:
+        x_m: Positions (m), shape (N, 3).
+        v_m_s: Velocities (m/s), shape (N, 3).
+        rho_kg_m3: Densities (kg/m^3), shape (N,).
+        mass_kg: Masses (kg), shape (N,).
+        rho0_kg_m3: Reference density of the Tait EOS (kg/m^3).
+        h_m: Smoothing length (m).
+        c0_m_s: Numerical sound speed (m/s).
+        nu_m2_s: Kinematic viscosity (m^2/s).
+        delta: delta-SPH coefficient.
+        alpha: Artificial-viscosity coefficient (0 = off).
+
+    Returns:
+        ``(drho_dt, acc)`` with shapes (N,) and (N, 3).
+    """
+    x = np.ascontiguousarray(x_m, dtype=np.float64)
+    cl = build_cell_list(x, KERNEL_SUPPORT_RADIUS * h_m)
+    o = cl.order
+    xs = x[o]
+    vs = np.ascontiguousarray(np.asarray(v_m_s, dtype=np.float64)[o])
+    rhos = np.ascontiguousarray(np.asarray(rho_kg_m3, dtype=np.float64)[o])
+    ms = np.ascontiguousarray(np.asarray(mass_kg, dtype=np.float64)[o])
+    nbr, cnt = neighbour_lists(xs, cl, KERNEL_SUPPORT_RADIUS * h_m)
+    ps = pressures(rhos, rho0_kg_m3, c0_m_s)
+    drho_s = continuity_rates(xs, vs, rhos, ms, nbr, cnt, h_m, c0_m_s, delta)
+    acc_s = momentum_rates(xs, vs, rhos, ps, ms, nbr, cnt, h_m, c0_m_s, nu_m2_s, alpha)
+    drho = np.empty_like(drho_s)
+    acc = np.empty_like(acc_s)
+    drho[o] = drho_s
+    acc[o] = acc_s
+    return drho, acc

@@ -1,0 +1,308 @@
+"""Droplet impact on a rigid flat wall (the SPH reference for the rigid-surface assumption).
+
+The wall is the plane ``z = 0`` meshed as a flat grid of quads covering
+``|x|, |y| <= wall_half_width_m`` (default ``6 R0``) with zero node velocity, and the
+contact is the same :func:`sph.contact.compute_contact` that the FE coupling uses. The wall
+force is the total of the nodal contact forces (positive along ``+z``, into the wall).
+
+Momentum balance: with the kick-drift-kick integrator the droplet momentum changes by
+``dt/2 (F^n + F^{n+1})`` per step, so the trapezoidal impulse of the recorded wall force
+(:attr:`RigidWallResult.impulse_N_s`) equals the momentum lost by the droplet (plus the
+gravity impulse, zero by default) to round-off.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .contact import ContactLaw, ContactResult, build_quad_bins, compute_contact, flat_quad_grid
+from .solver import DropletSolver, SPHParameters
+
+__all__ = ["RigidWallResult", "run_rigid_wall", "empirical_peak_force_N"]
+
+
+def empirical_peak_force_N(density_kg_m3: float, speed_m_s: float, radius_m: float) -> float:
+    """Empirical peak impact force ``3.36 rho U0^2 R0^2`` (N).
+
+    Reference: the paper's ``F_emp,p`` (0.0247 N for its Table 1), after Zhang et al.
+
+    Args:
+        density_kg_m3: Liquid density (kg/m^3).
+        speed_m_s: Impact speed (m/s).
+        radius_m: Droplet radius (m).
+
+    Returns:
+        The force (N).
+    """
+    return 3.36 * density_kg_m3 * speed_m_s**2 * radius_m**2
+
+
+@dataclass
+class RigidWallResult:
+    """Time histories of a rigid-wall impact (one entry per step, the first at ``t = 0``).
+
+    Attributes:
+        time_s: Times (s).
+        force_N: Wall force along ``+z`` (N).
+        force_vector_N: Wall force vector (N), shape (n, 3).
+        momentum_z: Droplet momentum along ``z`` (kg m/s).
+        kinetic_energy_J: Droplet kinetic energy (J).
+        max_penetration_m: Deepest particle below the wall plane (m).
+        max_overlap_m: Largest contact overlap ``d_c - g`` (m).
+        max_pressure_Pa: Largest particle pressure (Pa).
+        max_speed_m_s: Largest particle speed (m/s).
+        n_contacts: Number of particles in contact.
+        dt_s: Step sizes (s), ``len(time_s) - 1`` entries.
+        n_particles: Number of particles.
+        n_steps: Number of steps.
+        wall_time_s: Wall-clock time of the time loop (s), compilation included.
+        c0_m_s: Numerical sound speed (m/s).
+        dx_m: Particle spacing (m).
+        total_mass_kg: Droplet mass (kg).
+        impact_time_s: Time at which the droplet's material surface (``dx/2`` below the
+            lowest particles) would reach the wall in free flight: ``(gap - dx/2) / U0``.
+        gravity_m_s2: Body acceleration along ``+z`` (m/s^2).
+        params: The resolved parameters.
+        contact_law: The contact law used.
+    """
+
+    time_s: npt.NDArray[np.float64]
+    force_N: npt.NDArray[np.float64]
+    force_vector_N: npt.NDArray[np.float64]
+    momentum_z: npt.NDArray[np.float64]
+    kinetic_energy_J: npt.NDArray[np.float64]
+    max_penetration_m: npt.NDArray[np.float64]
+    max_overlap_m: npt.NDArray[np.float64]
+    max_pressure_Pa: npt.NDArray[np.float64]
+    max_speed_m_s: npt.NDArray[np.float64]
+    n_contacts: npt.NDArray[np.int64]
+    dt_s: npt.NDArray[np.float64]
+    n_particles: int
+    n_steps: int
+    wall_time_s: float
+    c0_m_s: float
+    dx_m: float
+    total_mass_kg: float
+    impact_time_s: float
+    gravity_m_s2: float
+    params: SPHParameters
+    contact_law: ContactLaw
+
+    @property
+    def impulse_N_s(self) -> float:
+        """Trapezoidal impulse of the wall force over the whole run (N s)."""
+        return float(np.sum(0.5 * (self.force_N[1:] + self.force_N[:-1]) * self.dt_s))
+
+    @property
+    def momentum_lost_kg_m_s(self) -> float:
+        """Momentum lost by the droplet plus the gravity impulse, ``P(0) - P(T) + M g T``."""
+        return float(
+            self.momentum_z[0]
+            - self.momentum_z[-1]
+            + self.total_mass_kg * self.gravity_m_s2 * self.time_s[-1]
+        )
+
+    @property
+    def momentum_balance_error(self) -> float:
+        """Relative error ``|impulse - momentum lost| / |momentum lost|``."""
+        lost = self.momentum_lost_kg_m_s
+        return abs(self.impulse_N_s - lost) / abs(lost) if lost != 0.0 else float("nan")
+
+    @property
+    def peak_force_N(self) -> float:
+        """Largest wall force (N)."""
+        return float(self.force_N.max())
+
+    @property
+    def peak_time_s(self) -> float:
+        """Time of the largest wall force (s)."""
+        return float(self.time_s[int(np.argmax(self.force_N))])
+
+    def smoothed_force_N(self, window_s: float) -> npt.NDArray[np.float64]:
+        """Wall force averaged over a centred time window (N), for noisy histories.
+
+        Args:
+            window_s: Window length (s).
+
+        Returns:
+            The time-averaged force at each ``time_s`` (trapezoidal, window clipped at the
+            ends).
+        """
+        t = self.time_s
+        f = self.force_N
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(t))])
+        lo = np.clip(t - 0.5 * window_s, t[0], t[-1])
+        hi = np.clip(t + 0.5 * window_s, t[0], t[-1])
+        ilo = np.interp(lo, t, cum)
+        ihi = np.interp(hi, t, cum)
+        width = np.maximum(hi - lo, 1e-300)
+        return (ihi - ilo) / width
+
+    def smoothed_peak(self, window_s: float = 1e-4) -> tuple[float, float]:
+        """Peak of :meth:`smoothed_force_N` and its time.
+
+        The default window of 0.1 ms is short against the impact time ``R0/U0`` (0.75 ms for
+        the paper's case) and long against the period ``dx/U0`` at which successive lattice
+        layers of the droplet reach the wall (94 us at ``dx = R0/8``) and the droplet's
+        acoustic period ``2 R0 / c0`` (75 us for ``c0 = 20 U0``), whose spikes dominate the
+        raw force at affordable resolutions (docs/sph.md).
+
+        Args:
+            window_s: Averaging window (s).
+
+        Returns:
+            ``(force_N, time_s)``.
+        """
+        sm = self.smoothed_force_N(window_s)
+        i = int(np.argmax(sm))
+        return float(sm[i]), float(self.time_s[i])
+
+    def as_dict(self) -> dict[str, Any]:
+        """Scalars of the run as a plain dict (for reports)."""
+        return {
+            "n_particles": self.n_particles,
+            "n_steps": self.n_steps,
+            "wall_time_s": self.wall_time_s,
+            "c0_m_s": self.c0_m_s,
+            "dx_m": self.dx_m,
+            "total_mass_kg": self.total_mass_kg,
+            "peak_force_N": self.peak_force_N,
+            "peak_time_s": self.peak_time_s,
+            "peak_force_0p1ms_N": self.smoothed_peak(1e-4)[0],
+            "peak_time_0p1ms_s": self.smoothed_peak(1e-4)[1],
+            "impulse_N_s": self.impulse_N_s,
+            "momentum_lost_kg_m_s": self.momentum_lost_kg_m_s,
+            "momentum_balance_error": self.momentum_balance_error,
+            "max_penetration_m": float(self.max_penetration_m.max()),
+            "max_overlap_m": float(self.max_overlap_m.max()),
+            "max_pressure_Pa": float(self.max_pressure_Pa.max()),
+            "max_speed_m_s": float(self.max_speed_m_s.max()),
+            "impact_time_s": self.impact_time_s,
+        }
+
+
+def run_rigid_wall(
+    radius_m: float,
+    speed_m_s: float,
+    density_kg_m3: float,
+    kinematic_viscosity_m2_s: float,
+    dx_m: float | None = None,
+    end_time_s: float = 3e-3,
+    params: SPHParameters | None = None,
+    wall_half_width_m: float | None = None,
+    wall_spacing_m: float | None = None,
+    max_steps: int | None = None,
+    **overrides: Any,
+) -> RigidWallResult:
+    """Run a droplet against the rigid wall ``z = 0`` and return the time histories.
+
+    Args:
+        radius_m: Droplet radius ``R0`` (m).
+        speed_m_s: Impact speed ``U0`` (m/s).
+        density_kg_m3: Liquid density (kg/m^3).
+        kinematic_viscosity_m2_s: Kinematic viscosity (m^2/s).
+        dx_m: Particle spacing (m); overrides ``params.dx_m`` (default ``R0/24``).
+        end_time_s: Simulated time (s).
+        params: Numerical parameters (:class:`SPHParameters`); fields may also be given
+            as keyword ``overrides`` (e.g. ``sound_speed_m_s=40.0``).
+        wall_half_width_m: Half side of the wall grid (m), default ``6 R0``.
+        wall_spacing_m: Quad size of the wall grid (m), default ``2 dx``.
+        max_steps: Optional cap on the number of steps.
+        **overrides: :class:`SPHParameters` fields.
+
+    Returns:
+        The :class:`RigidWallResult`.
+    """
+    names = {f.name for f in fields(SPHParameters)}
+    unknown = sorted(set(overrides) - names)
+    if unknown:
+        raise TypeError(f"unknown parameter(s): {', '.join(unknown)}")
+    p = params or SPHParameters()
+    if dx_m is not None:
+        overrides["dx_m"] = dx_m
+    p = replace(p, **overrides)
+    t_start = time.perf_counter()
+    solver = DropletSolver.from_droplet(
+        radius_m, speed_m_s, density_kg_m3, kinematic_viscosity_m2_s, p
+    )
+    dx = solver.dx_m
+    law = solver.contact_law
+    half = 6.0 * radius_m if wall_half_width_m is None else float(wall_half_width_m)
+    spacing = 2.0 * dx if wall_spacing_m is None else float(wall_spacing_m)
+    X, quads = flat_quad_grid(half, spacing, 0.0)
+    V = np.zeros_like(X)
+    bins = build_quad_bins(X, quads, max(law.distance_m, law.search_depth_m))
+    last: list[ContactResult] = []
+
+    def contact_force(
+        x: npt.NDArray[np.float64], v: npt.NDArray[np.float64]
+    ) -> npt.NDArray[np.float64]:
+        res = compute_contact(x, v, X, V, quads, law, bins)
+        last.clear()
+        last.append(res)
+        return res.particle_force_N
+
+    t_hist: list[float] = []
+    f_hist: list[npt.NDArray[np.float64]] = []
+    pz: list[float] = []
+    ke: list[float] = []
+    pen: list[float] = []
+    ovl: list[float] = []
+    pmax: list[float] = []
+    vmax: list[float] = []
+    ncon: list[int] = []
+    dts: list[float] = []
+
+    def record() -> None:
+        res = last[0]
+        t_hist.append(solver.time_s)
+        f_hist.append(res.total_force_N.copy())
+        pz.append(float(solver.momentum_kg_m_s()[2]))
+        ke.append(solver.kinetic_energy_J())
+        pen.append(res.max_penetration_m)
+        ovl.append(res.max_overlap_m)
+        pmax.append(solver.max_pressure_Pa())
+        vmax.append(solver.max_speed_m_s())
+        ncon.append(res.n_active)
+
+    # Rates (and contact) at t = 0.
+    solver.compute_rates(contact_force(solver.x_m, solver.v_m_s))
+    record()
+    while solver.time_s < end_time_s * (1.0 - 1e-12):
+        if max_steps is not None and solver.n_steps >= max_steps:
+            break
+        dt = min(solver.compute_dt(), end_time_s - solver.time_s)
+        solver.step(dt, contact_force)
+        dts.append(dt)
+        record()
+    wall = time.perf_counter() - t_start
+    fv = np.array(f_hist)
+    gap0 = dx  # make_droplet default gap
+    return RigidWallResult(
+        time_s=np.array(t_hist),
+        force_N=fv[:, 2].copy(),
+        force_vector_N=fv,
+        momentum_z=np.array(pz),
+        kinetic_energy_J=np.array(ke),
+        max_penetration_m=np.array(pen),
+        max_overlap_m=np.array(ovl),
+        max_pressure_Pa=np.array(pmax),
+        max_speed_m_s=np.array(vmax),
+        n_contacts=np.array(ncon, dtype=np.int64),
+        dt_s=np.array(dts),
+        n_particles=solver.n_particles,
+        n_steps=solver.n_steps,
+        wall_time_s=wall,
+        c0_m_s=solver.c0_m_s,
+        dx_m=dx,
+        total_mass_kg=solver.total_mass_kg(),
+        impact_time_s=(gap0 - 0.5 * dx) / speed_m_s,
+        gravity_m_s2=solver.params.gravity_m_s2,
+        params=solver.params,
+        contact_law=law,
+    )

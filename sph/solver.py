@@ -1,0 +1,471 @@
+"""Weakly-compressible SPH solver for one droplet: state, parameters, time step, diagnostics.
+
+Typical use (the FE coupling does the same with its own surface)::
+
+    from sph import DropletSolver, SPHParameters, ContactLaw, compute_contact
+
+    params = SPHParameters(dx_m=1.5e-3 / 24)
+    solver = DropletSolver.from_droplet(radius_m=1.5e-3, speed_m_s=2.0,
+                                        density_kg_m3=815.546,
+                                        kinematic_viscosity_m2_s=1e-6, params=params)
+    while solver.time_s < 3e-3:
+        dt = solver.compute_dt()
+        solver.kick_drift(dt)                     # v^{n+1/2}, x^{n+1}, rho^{n+1}
+        res = compute_contact(solver.x_m, solver.v_m_s, X, V, quads, solver.contact_law)
+        solver.compute_rates(res.particle_force_N)  # rates at t^{n+1} with the contact force
+        solver.kick(dt)                           # v^{n+1}
+        # res.nodal_force_N is the load on the surface nodes at t^{n+1}
+
+or, equivalently, ``solver.step(dt, external_force=lambda x, v: ...)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .contact import ContactLaw
+from .droplet import ParticleSet, make_droplet
+from .equations import continuity_rates, momentum_rates, pressures
+from .integrator import drift, kick, update_density
+from .kernel import KERNEL_SUPPORT_RADIUS
+from .nnps import build_cell_list, neighbour_lists
+
+__all__ = ["SPHParameters", "DropletSolver", "ExternalForce"]
+
+#: Callable giving the external force (N) on every particle, shape (N, 3), from the particle
+#: positions (m) and velocities (m/s) at which the rates are evaluated.
+ExternalForce = Callable[
+    [npt.NDArray[np.float64], npt.NDArray[np.float64]], npt.NDArray[np.float64]
+]
+
+
+@dataclass(frozen=True)
+class SPHParameters:
+    """Numerical parameters of the SPH droplet (the ``[sph]`` section of a case file).
+
+    ``None`` means "derive the default" in :meth:`resolve`.
+
+    Attributes:
+        dx_m: Particle spacing (m); default ``R0 / 24``.
+        sound_speed_m_s: Numerical sound speed ``c0`` (m/s); default
+            ``10 * max_speed_factor * U0``.
+        max_speed_factor: Largest expected flow speed in units of ``U0`` (the spreading
+            lamella is faster than the droplet); default 2, so ``c0 = 20 U0`` and density
+            fluctuations ``~ (U_max / c0)^2 = 1 %``.
+        smoothing_ratio: ``h / dx`` (Wendland C2 support ``2h``); default 1.3.
+        delta: delta-SPH (Molteni & Colagrossi) coefficient; default 0.1.
+        cfl: Acoustic Courant number; default 0.25.
+        artificial_viscosity_alpha: Monaghan artificial viscosity ``alpha``; 0 = off.
+        contact_distance_m: Contact distance ``d_c`` (m); default ``dx / 2``.
+        contact_stiffness_N_m: Penalty stiffness ``k`` (N/m); default
+            ``contact_stiffness_factor * m c0^2 / dx^2``.
+        contact_stiffness_factor: ``kappa`` in the default stiffness; default 1.
+        contact_damping_ratio: ``zeta``; damping ``c_n = 2 zeta sqrt(k m)``; default 0.5.
+        gravity_m_s2: Body acceleration along ``+z`` (towards the substrate), default 0.
+        neighbour_skin_ratio: Verlet-list skin in units of ``h`` (performance only: the
+            lists are rebuilt when a particle has moved by half the skin); default 0.3.
+    """
+
+    dx_m: float | None = None
+    sound_speed_m_s: float | None = None
+    max_speed_factor: float = 2.0
+    smoothing_ratio: float = 1.3
+    delta: float = 0.1
+    cfl: float = 0.25
+    artificial_viscosity_alpha: float = 0.0
+    contact_distance_m: float | None = None
+    contact_stiffness_N_m: float | None = None
+    contact_stiffness_factor: float = 1.0
+    contact_damping_ratio: float = 0.5
+    gravity_m_s2: float = 0.0
+    neighbour_skin_ratio: float = 0.3
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any] | None) -> SPHParameters:
+        """Build from a mapping (e.g. the parsed ``[sph]`` table); unknown keys are errors.
+
+        Args:
+            values: Mapping of field names to values (``None`` or empty = all defaults).
+
+        Returns:
+            The parameters.
+        """
+        values = dict(values or {})
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - names)
+        if unknown:
+            raise KeyError(f"unknown [sph] parameter(s): {', '.join(unknown)}")
+        return cls(**{k: (None if v is None else float(v)) for k, v in values.items()})
+
+    def resolve(self, radius_m: float, speed_m_s: float, density_kg_m3: float) -> SPHParameters:
+        """Return a copy with every derived default filled in.
+
+        Args:
+            radius_m: Droplet radius ``R0`` (m).
+            speed_m_s: Impact speed ``U0`` (m/s).
+            density_kg_m3: Liquid density ``rho0`` (kg/m^3).
+
+        Returns:
+            Parameters with no ``None`` left.
+        """
+        dx = self.dx_m if self.dx_m is not None else radius_m / 24.0
+        c0 = (
+            self.sound_speed_m_s
+            if self.sound_speed_m_s is not None
+            else 10.0 * self.max_speed_factor * abs(speed_m_s)
+        )
+        if dx <= 0.0 or c0 <= 0.0:
+            raise ValueError("dx_m and sound_speed_m_s must be positive")
+        mass = density_kg_m3 * dx**3
+        law = ContactLaw.from_particles(
+            dx,
+            mass,
+            c0,
+            self.contact_stiffness_factor,
+            self.contact_damping_ratio,
+            self.contact_distance_m,
+        )
+        k = (
+            self.contact_stiffness_N_m
+            if self.contact_stiffness_N_m is not None
+            else (law.stiffness_N_m)
+        )
+        return replace(
+            self,
+            dx_m=float(dx),
+            sound_speed_m_s=float(c0),
+            contact_distance_m=float(law.distance_m),
+            contact_stiffness_N_m=float(k),
+        )
+
+    def contact_law(self, particle_mass_kg: float) -> ContactLaw:
+        """The :class:`ContactLaw` of resolved parameters for particles of the given mass.
+
+        Args:
+            particle_mass_kg: Particle mass (kg).
+
+        Returns:
+            The law (``c_n = 2 zeta sqrt(k m)``).
+        """
+        if self.contact_distance_m is None or self.contact_stiffness_N_m is None:
+            raise ValueError("resolve() the parameters first")
+        k = float(self.contact_stiffness_N_m)
+        c = 2.0 * self.contact_damping_ratio * math.sqrt(k * particle_mass_kg)
+        return ContactLaw(float(self.contact_distance_m), k, c)
+
+
+class DropletSolver:
+    """Weakly-compressible SPH state and time stepping for a liquid body.
+
+    Attributes:
+        x_m: Positions (m), shape (N, 3) (updated in place by the integrator).
+        v_m_s: Velocities (m/s), shape (N, 3); between :meth:`kick_drift` and :meth:`kick`
+            these are the half-step velocities.
+        rho_kg_m3: Densities (kg/m^3), shape (N,).
+        mass_kg: Masses (kg), shape (N,).
+        acc_m_s2: Accelerations of the last :meth:`compute_rates` (m/s^2), shape (N, 3).
+        drho_kg_m3_s: Density rates of the last density update, shape (N,).
+        external_force_N: External force used in the last :meth:`compute_rates` (N).
+        time_s: Current time (s).
+        n_steps: Number of completed steps.
+        n_neighbour_builds: Number of neighbour-list builds so far.
+        params: The resolved :class:`SPHParameters`.
+        contact_law: The :class:`ContactLaw` derived from the parameters.
+        rho0_kg_m3: Reference density (kg/m^3).
+        nu_m2_s: Kinematic viscosity (m^2/s).
+    """
+
+    def __init__(
+        self,
+        particles: ParticleSet,
+        density_kg_m3: float,
+        kinematic_viscosity_m2_s: float,
+        params: SPHParameters,
+    ) -> None:
+        """Create the solver from an initial particle set.
+
+        Args:
+            particles: Initial state (copied).
+            density_kg_m3: Reference density ``rho0`` of the Tait EOS (kg/m^3).
+            kinematic_viscosity_m2_s: Kinematic viscosity ``nu`` (m^2/s).
+            params: Resolved parameters (``dx_m``, ``sound_speed_m_s``, contact fields set;
+                see :meth:`SPHParameters.resolve`).
+        """
+        if params.dx_m is None or params.sound_speed_m_s is None:
+            raise ValueError("params must be resolved (dx_m and sound_speed_m_s set)")
+        if params.contact_distance_m is None or params.contact_stiffness_N_m is None:
+            raise ValueError("params must be resolved (contact fields set)")
+        self.params = params
+        self.rho0_kg_m3 = float(density_kg_m3)
+        self.nu_m2_s = float(kinematic_viscosity_m2_s)
+        self.x_m = np.ascontiguousarray(particles.x_m, dtype=np.float64).copy()
+        self.v_m_s = np.ascontiguousarray(particles.v_m_s, dtype=np.float64).copy()
+        self.rho_kg_m3 = np.ascontiguousarray(particles.rho_kg_m3, dtype=np.float64).copy()
+        self.mass_kg = np.ascontiguousarray(particles.mass_kg, dtype=np.float64).copy()
+        n = self.x_m.shape[0]
+        self.acc_m_s2 = np.zeros((n, 3))
+        self.drho_kg_m3_s = np.zeros(n)
+        self.external_force_N = np.zeros((n, 3))
+        self.time_s = 0.0
+        self.n_steps = 0
+        self._have_rates = False
+        self._capacity = 128
+        self._order = np.arange(n, dtype=np.int64)
+        self._nbr = np.empty((n, 0), dtype=np.int32)
+        self._nbr_count = np.zeros(n, dtype=np.int64)
+        self._x_build: npt.NDArray[np.float64] | None = None
+        self.n_neighbour_builds = 0
+        self.contact_law = params.contact_law(float(self.mass_kg.min()))
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_droplet(
+        cls,
+        radius_m: float,
+        speed_m_s: float,
+        density_kg_m3: float,
+        kinematic_viscosity_m2_s: float,
+        params: SPHParameters | None = None,
+        gap_m: float | None = None,
+    ) -> DropletSolver:
+        """A spherical droplet above the face ``z = 0`` moving at ``U0`` along ``+z``.
+
+        See :func:`sph.droplet.make_droplet` for the lattice and the placement (lowest
+        particles at ``z = -gap``, default ``gap = dx``).
+
+        Args:
+            radius_m: Droplet radius ``R0`` (m).
+            speed_m_s: Impact speed ``U0`` (m/s).
+            density_kg_m3: Liquid density (kg/m^3).
+            kinematic_viscosity_m2_s: Kinematic viscosity (m^2/s).
+            params: Numerical parameters (defaults derived from ``R0`` and ``U0``).
+            gap_m: Initial distance of the lowest particles to the face (m).
+
+        Returns:
+            The solver.
+        """
+        p = (params or SPHParameters()).resolve(radius_m, speed_m_s, density_kg_m3)
+        assert p.dx_m is not None
+        particles = make_droplet(radius_m, p.dx_m, speed_m_s, density_kg_m3, gap_m)
+        return cls(particles, density_kg_m3, kinematic_viscosity_m2_s, p)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def n_particles(self) -> int:
+        """Number of particles."""
+        return int(self.x_m.shape[0])
+
+    @property
+    def dx_m(self) -> float:
+        """Particle spacing (m)."""
+        assert self.params.dx_m is not None
+        return float(self.params.dx_m)
+
+    @property
+    def h_m(self) -> float:
+        """Smoothing length ``h = smoothing_ratio * dx`` (m)."""
+        return self.params.smoothing_ratio * self.dx_m
+
+    @property
+    def c0_m_s(self) -> float:
+        """Numerical sound speed ``c0`` (m/s)."""
+        assert self.params.sound_speed_m_s is not None
+        return float(self.params.sound_speed_m_s)
+
+    # ------------------------------------------------------------------ rates
+    def _ensure_neighbours(self) -> None:
+        """(Re)build the Verlet lists if some particle moved more than ``skin/2`` since."""
+        skin = self.params.neighbour_skin_ratio * self.h_m
+        if self._x_build is not None:
+            d = self.x_m - self._x_build
+            if float((d * d).sum(axis=1).max()) < 0.25 * skin * skin:
+                return
+        radius = KERNEL_SUPPORT_RADIUS * self.h_m + skin
+        cl = build_cell_list(self.x_m, radius)
+        self._order = cl.order
+        self._nbr, self._nbr_count = neighbour_lists(self.x_m[cl.order], cl, radius, self._capacity)
+        self._capacity = max(self._capacity, self._nbr.shape[1])
+        self._x_build = self.x_m.copy()
+        self.n_neighbour_builds += 1
+
+    def _density_rate(self) -> None:
+        """First pass: ``d rho/dt`` at the current positions and velocities."""
+        self._ensure_neighbours()
+        o = self._order
+        drho_s = continuity_rates(
+            self.x_m[o],
+            self.v_m_s[o],
+            self.rho_kg_m3[o],
+            self.mass_kg[o],
+            self._nbr,
+            self._nbr_count,
+            self.h_m,
+            self.c0_m_s,
+            self.params.delta,
+        )
+        self.drho_kg_m3_s[o] = drho_s
+
+    def compute_rates(self, external_force_N: npt.NDArray[np.float64] | None = None) -> None:
+        """Evaluate the acceleration at the current state (second pass).
+
+        ``dv/dt = fluid(x, rho, v) + F_ext / m + g e_z``.
+
+        Args:
+            external_force_N: External (contact) force on each particle (N), shape (N, 3);
+                ``None`` = zero.
+        """
+        self._ensure_neighbours()
+        o = self._order
+        rhos = self.rho_kg_m3[o]
+        ps = pressures(rhos, self.rho0_kg_m3, self.c0_m_s)
+        acc_s = momentum_rates(
+            self.x_m[o],
+            self.v_m_s[o],
+            rhos,
+            ps,
+            self.mass_kg[o],
+            self._nbr,
+            self._nbr_count,
+            self.h_m,
+            self.c0_m_s,
+            self.nu_m2_s,
+            self.params.artificial_viscosity_alpha,
+        )
+        self.acc_m_s2[o] = acc_s
+        if external_force_N is None:
+            self.external_force_N[:] = 0.0
+        else:
+            f = np.asarray(external_force_N, dtype=np.float64)
+            if f.shape != self.x_m.shape:
+                raise ValueError("external_force_N must have shape (N, 3)")
+            self.external_force_N[:] = f
+            self.acc_m_s2 += f / self.mass_kg[:, None]
+        if self.params.gravity_m_s2 != 0.0:
+            self.acc_m_s2[:, 2] += self.params.gravity_m_s2
+        self._have_rates = True
+
+    # ------------------------------------------------------------------ stepping
+    def kick_drift(self, dt_s: float) -> None:
+        """First part of a step: ``v += dt/2 a``, ``x += dt v``, ``rho += dt drho(x, v)``.
+
+        The density rate is evaluated at the drifted positions with the half-step velocity
+        (first pass, see :mod:`sph.integrator`). Advances :attr:`time_s` by ``dt``. Must be
+        followed by :meth:`compute_rates` (with the external force at the new positions) and
+        :meth:`kick`.
+
+        Args:
+            dt_s: Time step (s).
+        """
+        if not self._have_rates:
+            self.compute_rates(None)
+        kick(self.v_m_s, self.acc_m_s2, 0.5 * dt_s)
+        drift(self.x_m, self.v_m_s, dt_s)
+        self._density_rate()
+        update_density(self.rho_kg_m3, self.drho_kg_m3_s, dt_s)
+        self.time_s += dt_s
+
+    def kick(self, dt_s: float) -> None:
+        """Second half of a step: ``v += dt/2 a`` with the new acceleration.
+
+        Args:
+            dt_s: The same time step as in :meth:`kick_drift` (s).
+        """
+        kick(self.v_m_s, self.acc_m_s2, 0.5 * dt_s)
+        self.n_steps += 1
+
+    def step(self, dt_s: float, external_force: ExternalForce | None = None) -> None:
+        """One kick-drift-kick step, with an optional external force callback.
+
+        The callback is called once, as ``external_force(x_m, v_m_s)`` at the new positions
+        and half-step velocities, and must return the force on every particle (N, 3). If the
+        rates have never been evaluated, they are first evaluated at the current state (the
+        callback is then called there too).
+
+        Args:
+            dt_s: Time step (s).
+            external_force: The callback, or ``None`` for no external force.
+        """
+        if not self._have_rates:
+            f0 = None if external_force is None else external_force(self.x_m, self.v_m_s)
+            self.compute_rates(f0)
+        self.kick_drift(dt_s)
+        f = None if external_force is None else external_force(self.x_m, self.v_m_s)
+        self.compute_rates(f)
+        self.kick(dt_s)
+
+    def compute_dt(self) -> float:
+        """Stable time step: the minimum of the acoustic, viscous, force and contact limits.
+
+        * acoustic CFL: ``cfl h / (c0 + max|v|)`` (Monaghan 1992),
+        * viscous: ``0.125 h^2 / nu`` (Morris et al. 1997),
+        * force: ``0.25 sqrt(h / max|a|)`` (Monaghan 1992) with the last accelerations,
+        * contact: :meth:`ContactLaw.stable_time_step_s` (a quarter of the Verlet limit of
+          the penalty oscillator; not limiting with the default ``kappa = 1``).
+
+        Returns:
+            The time step (s).
+        """
+        return float(min(self.time_step_limits_s().values()))
+
+    def time_step_limits_s(self) -> dict[str, float]:
+        """The individual time-step limits of :meth:`compute_dt` (s), by name."""
+        if not self._have_rates:
+            self.compute_rates(None)
+        h = self.h_m
+        vmax = self.max_speed_m_s()
+        amax = float(np.sqrt((self.acc_m_s2 * self.acc_m_s2).sum(axis=1)).max())
+        limits = {
+            "acoustic": self.params.cfl * h / (self.c0_m_s + vmax),
+            "viscous": 0.125 * h * h / self.nu_m2_s if self.nu_m2_s > 0.0 else math.inf,
+            "force": 0.25 * math.sqrt(h / amax) if amax > 0.0 else math.inf,
+            "contact": self.contact_law.stable_time_step_s(float(self.mass_kg.min())),
+        }
+        return limits
+
+    # ------------------------------------------------------------------ diagnostics
+    def pressure_Pa(self) -> npt.NDArray[np.float64]:
+        """Tait pressure of every particle (Pa), shape (N,)."""
+        return pressures(self.rho_kg_m3, self.rho0_kg_m3, self.c0_m_s)
+
+    def momentum_kg_m_s(self) -> npt.NDArray[np.float64]:
+        """Total linear momentum ``sum m v`` (kg m/s), shape (3,)."""
+        return (self.mass_kg[:, None] * self.v_m_s).sum(axis=0)
+
+    def kinetic_energy_J(self) -> float:
+        """Total kinetic energy ``sum m |v|^2 / 2`` (J)."""
+        return float(0.5 * (self.mass_kg * (self.v_m_s * self.v_m_s).sum(axis=1)).sum())
+
+    def max_pressure_Pa(self) -> float:
+        """Largest particle pressure (Pa)."""
+        return float(self.pressure_Pa().max())
+
+    def max_speed_m_s(self) -> float:
+        """Largest particle speed (m/s)."""
+        return float(np.sqrt((self.v_m_s * self.v_m_s).sum(axis=1)).max())
+
+    def total_mass_kg(self) -> float:
+        """Total mass (kg)."""
+        return float(self.mass_kg.sum())
+
+    def summary(self) -> dict[str, Any]:
+        """Parameters and derived quantities as a plain dict (for logs and reports)."""
+        law = self.contact_law
+        return {
+            "n_particles": self.n_particles,
+            "total_mass_kg": self.total_mass_kg(),
+            "h_m": self.h_m,
+            "c0_m_s": self.c0_m_s,
+            "contact_distance_m": law.distance_m,
+            "contact_stiffness_N_m": law.stiffness_N_m,
+            "contact_damping_N_s_m": law.damping_N_s_m,
+            "time_step_limits_s": self.time_step_limits_s(),
+            "max_speed_m_s": self.max_speed_m_s(),
+            "mach": self.max_speed_m_s() / self.c0_m_s,
+            "params": asdict(self.params),
+        }
