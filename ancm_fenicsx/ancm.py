@@ -133,8 +133,13 @@ def run_ancm(
     max_steps: int | None = None,
     verbose: bool = True,
     model_name: str = "ancm",
+    coupler_factory=None,
 ) -> dict[str, Any]:
     """Run a case with the ANCM load; write history.h5, summary.json and fields.xdmf.
+
+    With ``coupler_factory`` (the SPH benchmark, :mod:`ancm_fenicsx.sph_coupled`) the load is
+    switched off and the coupler supplies the contact forces every step instead; it may add
+    history series and outputs of its own.
 
     Args:
         case: a validated case.
@@ -163,7 +168,7 @@ def run_ancm(
     wall0 = time.perf_counter()
 
     # ---- mesh, spaces, forms
-    solver, info = build_solver(case, comm, quarter, load)
+    solver, info = build_solver(case, comm, quarter, None if coupler_factory else load)
     material = solver.material
     say(
         f"[{model_name}] {case['case']['name']}: {'quarter' if quarter else 'full'} model, "
@@ -202,8 +207,17 @@ def run_ancm(
         sign_convention="z points into the substrate; positive u_z is a depression",
         case_file=str(case.source),
     )
+    coupler = coupler_factory(case, solver, out, say) if coupler_factory else None
+    if coupler is not None:
+        attrs.update(coupler.attributes())
     history = (
-        HistoryWriter(out / "history.h5", n_steps + 1, np.asarray(case.run["probe_radii_m"]), attrs)
+        HistoryWriter(
+            out / "history.h5",
+            n_steps + 1,
+            np.asarray(case.run["probe_radii_m"]),
+            attrs,
+            extra_series=coupler.series_units() if coupler else None,
+        )
         if rank0
         else None
     )
@@ -239,7 +253,10 @@ def run_ancm(
                 fields.write_function(solver.u_fn, solver.t_s)
                 fields.write_function(vm, solver.t_s)
                 written_times.append(solver.t_s)
-            diag = solver.step(stop=flag.raised)
+                if coupler is not None:
+                    coupler.write_output(solver.t_s)
+            extra = coupler.contact_force(solver) if coupler is not None else None
+            diag = solver.step(extra_force=extra, stop=flag.raised)
             if rank0:
                 history.append(
                     time=diag.time_s,
@@ -253,6 +270,8 @@ def run_ancm(
                     energy__viscous=diag.viscous_J,
                     probes__uz=solver.probe_uz,
                 )
+                if coupler is not None:
+                    history.append_extra(coupler.record())
             energy_ref = max(energy_ref, abs(diag.external_work_J))
             total = diag.kinetic_J + diag.strain_J
             if not math.isfinite(total):
@@ -287,6 +306,8 @@ def run_ancm(
                     flush=True,
                 )
     fields.close()
+    if coupler is not None:
+        coupler.close()
     loop_wall = time.perf_counter() - loop0
     wall = time.perf_counter() - wall0
     complete = status == "complete"
@@ -318,6 +339,8 @@ def run_ancm(
                 "s_wave_speed_m_s": material.s_wave_speed_m_s,
             },
         )
+        if coupler is not None:
+            summary.update(coupler.summary(history))
         if isinstance(load, AnalyticalLoad):
             summary["analytical_impulse_N_s"] = load.impulse_N_s(summary["end_time_s"])
         write_summary(out / "summary.json", summary)

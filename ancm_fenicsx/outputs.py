@@ -111,6 +111,12 @@ class HistoryWriter:
             self.data[key.replace("__", "/")][i] = value
         self.n += 1
 
+    def append_extra(self, values: dict[str, float]) -> None:
+        """Store extra series of the row last appended (names as given to ``extra_series``)."""
+        i = self.n - 1
+        for name, value in values.items():
+            self.data[name][i] = value
+
     def flush(self, status: str = "running", complete: bool = False) -> None:
         """Write the rows stored so far and the completion flag."""
         import h5py

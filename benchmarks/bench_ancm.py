@@ -20,6 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 from mpi4py import MPI  # noqa: E402
+from petsc4py import PETSc  # noqa: E402
 
 from ancm_fenicsx.ancm import build_load, build_solver  # noqa: E402
 from ancm_fenicsx.config import load_case  # noqa: E402
@@ -46,8 +47,7 @@ def step_traffic_bytes(solver) -> float:
     the diagnostics; the bulk-viscosity kernel reads 8 dof indices, 24 gradients and a
     coefficient per cell and gathers/scatters the velocity and force.
     """
-    info = solver.K.getInfo()
-    nnz = info["nz_used"]
+    nnz = solver.K.getInfo(PETSc.Mat.InfoType.LOCAL)["nz_used"]
     rows = solver.n_own
     local = 12.0 * nnz + 4.0 * rows + 16.0 * rows + 16 * 8.0 * rows
     if solver.bulk_viscosity > 0:
@@ -72,7 +72,7 @@ def bench(case, comm, quarter: bool, steps: int) -> dict:
     comm.Barrier()
     per_step = (time.perf_counter() - t1) / steps
     n_run = math.ceil(case.run["end_time_s"] / dt)
-    nnz = comm.allreduce(solver.K.getInfo()["nz_used"], MPI.SUM)
+    nnz = comm.allreduce(solver.K.getInfo(PETSc.Mat.InfoType.LOCAL)["nz_used"], MPI.SUM)
     return dict(
         model="quarter" if quarter else "full",
         cells=info.n_cells_global,

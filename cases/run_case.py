@@ -17,14 +17,15 @@ from mpi4py import MPI  # noqa: E402
 from ancm_fenicsx.ancm import RunInterrupted, run_ancm  # noqa: E402
 from ancm_fenicsx.config import CaseError, load_case  # noqa: E402
 from ancm_fenicsx.solver import TimeStepError  # noqa: E402
+from ancm_fenicsx.sph_coupled import run_sph  # noqa: E402
 
-MODELS = ("ancm",)
+MODELS = {"ancm": run_ancm, "sph": run_sph}
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("case", help="TOML case file (cases/case1.toml ... case5.toml)")
-    parser.add_argument("--model", default="ancm", choices=MODELS, help="which model to run")
+    parser.add_argument("--model", default="ancm", choices=sorted(MODELS), help="which model")
     parser.add_argument(
         "--out", default=None, help="output folder (default results/<case>-<model>)"
     )
@@ -44,7 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         case = load_case(args.case, args.set)
         out = args.out or f"results/{case['case']['name']}-{args.model}"
-        run_ancm(
+        MODELS[args.model](
             case,
             out,
             comm,
@@ -52,7 +53,6 @@ def main(argv: list[str] | None = None) -> int:
             t_end_s=args.t_end,
             max_steps=args.max_steps,
             verbose=not args.quiet,
-            model_name=args.model,
         )
     except (CaseError, TimeStepError) as err:
         if comm.rank == 0:

@@ -1,0 +1,251 @@
+"""The SPH benchmark: the droplet as SPH particles, coupled two-way to the FE substrate.
+
+Where the state lives. The droplet is small (about 58,000 particles at R0/24) and its step is
+numba-parallel, so its state lives on rank 0 only; every FE step rank 0 gathers the impact
+face (displacement and velocity of its ~14,600 nodes, in a canonical grid order fixed at
+set-up), advances the droplet over the FE step, and scatters the face's contact forces back to
+the ranks that own the nodes. The SPH result therefore does not depend on the number of ranks;
+the FE side differs between partitions only by round-off.
+
+Coupling per FE step [t_n, t_n+1] (explicit, staggered):
+
+1. the face is X0 = X_ref + u_n, moving at the FE velocity v_{n-1/2}; X1 = X0 + dt v_{n-1/2};
+2. the droplet is sub-cycled over the step at its own stable step (SPH's acoustic step is
+   about half the FE step in case 1) against the moving face (:class:`sph.coupling.
+   SurfaceCoupling`): penalty contact along the face normal, the equal and opposite force on
+   the face's nodes through the bilinear shape functions;
+3. the nodal impulse over the sub-steps divided by dt is the FE load of step n. The droplet's
+   momentum change and the impulse given to the substrate are then equal and opposite every
+   step, to round-off (reported as ``droplet/momentum_balance``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mpi4py import MPI
+
+from .config import Case, CaseError
+from .outputs import trapezoid
+
+__all__ = ["SPHCoupler", "run_sph"]
+
+
+class SPHCoupler:
+    """Face exchange, droplet sub-cycling and droplet outputs for one coupled run."""
+
+    def __init__(self, case: Case, solver, out: Path, say):
+        from sph import DropletSolver, SPHParameters, quad_normals
+        from sph.coupling import SurfaceCoupling
+
+        if solver.quarter:
+            raise CaseError(f"{case.source}: the SPH model runs on the full substrate only")
+        self.comm = comm = solver.comm
+        self.solver = solver
+        V = solver.V
+        imap = V.dofmap.index_map
+        coords = V.tabulate_dof_coordinates()[: imap.size_local]
+        zmax = comm.allreduce(float(np.abs(coords[:, 2]).max(initial=0.0)), MPI.MAX)
+        self.own = np.flatnonzero(np.abs(coords[:, 2]) < 1e-9 * zmax).astype(np.int64)
+        self.dofs = (3 * self.own[:, None] + np.arange(3)[None, :]).astype(np.int64)
+        counts = np.array(comm.allgather(self.own.size), dtype=np.int64)
+        self.counts = counts
+        self.displs = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        xy = comm.gather(coords[self.own, :2], root=0)
+        self.rank0 = comm.rank == 0
+        self._send = np.zeros((self.own.size, 6))
+        self._force_local = np.zeros((self.own.size, 3))
+        self.extra = np.zeros(solver.n_own)
+        if self.rank0:
+            xy = np.concatenate(xy)
+            xs, ys = np.unique(np.round(xy[:, 0], 12)), np.unique(np.round(xy[:, 1], 12))
+            i = np.searchsorted(xs, np.round(xy[:, 0], 12))
+            j = np.searchsorted(ys, np.round(xy[:, 1], 12))
+            nx, ny = xs.size, ys.size
+            if nx * ny != xy.shape[0]:
+                raise RuntimeError("the impact face is not a tensor-product grid")
+            self.ids = (j * nx + i).astype(np.int64)  # canonical id of each gathered row
+            gx, gy = np.meshgrid(xs, ys, indexing="xy")
+            self.X_ref = np.column_stack([gx.ravel(), gy.ravel(), np.zeros(nx * ny)])
+            a, b = np.meshgrid(np.arange(nx - 1), np.arange(ny - 1), indexing="xy")
+            n00 = (b * nx + a).ravel()
+            # counter-clockwise seen from the droplet (z < 0): normals point to -z
+            quads = np.column_stack([n00, n00 + nx, n00 + nx + 1, n00 + 1]).astype(np.int64)
+            if not np.allclose(quad_normals(self.X_ref, quads)[:, 2], -1.0):
+                raise RuntimeError("face quads are not oriented towards the droplet")
+            self._recv = np.zeros((xy.shape[0], 6))
+            self.X0 = self.X_ref.copy()
+            self.X1 = self.X_ref.copy()
+            self.V = np.zeros_like(self.X_ref)
+            self._force_rows = np.zeros((xy.shape[0], 3))
+            d, sph = case.droplet, case.sph
+            params = SPHParameters.from_mapping(
+                {
+                    "dx_m": sph["dx_m"] or None,
+                    "sound_speed_m_s": sph["sound_speed_m_s"] or None,
+                }
+            )
+            self.droplet = DropletSolver.from_droplet(
+                d["radius_m"],
+                d["speed_m_s"],
+                d["density_kg_m3"],
+                d["kinematic_viscosity_m2_s"],
+                params,
+            )
+            self.coupling = SurfaceCoupling(self.droplet, quads)
+            self.p0 = float(self.droplet.momentum_kg_m_s()[2])
+            say(
+                f"  SPH droplet: {self.droplet.n_particles:,} particles, dx = "
+                f"{self.droplet.dx_m * 1e6:.1f} um, c0 = {self.droplet.c0_m_s:.4g} m/s "
+                f"({self.droplet.c0_m_s / d['speed_m_s']:.0f} U0), contact on {quads.shape[0]:,} "
+                "face quads; SPH state on rank 0"
+            )
+            self._row: dict[str, float] = {}
+            self._impulse_z = 0.0
+            self._outputs: list[tuple[float, str]] = []
+            self._h5 = None
+            self.out = out
+        comm.Barrier()
+
+    # -------------------------------------------------------------- hooks for the run loop
+    def attributes(self) -> dict[str, Any]:
+        info = {"coupling": "penalty contact, SPH sub-cycled in each FE step, state on rank 0"}
+        if self.rank0:
+            s = self.droplet.summary()
+            info.update({f"sph.{k}": v for k, v in s.items() if isinstance(v, (int, float, str))})
+        return info
+
+    @staticmethod
+    def series_units() -> dict[str, str]:
+        return {
+            "droplet/momentum_z": "kg m/s",
+            "droplet/kinetic_energy": "J",
+            "droplet/max_penetration": "m",
+            "droplet/momentum_balance": "kg m/s",
+            "droplet/substeps": "1",
+        }
+
+    def contact_force(self, solver) -> np.ndarray:
+        """Advance the droplet over the coming FE step; the face's nodal contact forces [N]."""
+        comm, dt = self.comm, solver.dt_s
+        send = self._send
+        for c in range(3):
+            send[:, c] = solver.u[self.dofs[:, c]]
+            send[:, 3 + c] = solver.v_old[self.dofs[:, c]]
+        recv = self._recv if self.rank0 else None
+        comm.Gatherv(send, [recv, self.counts * 6, self.displs * 6, MPI.DOUBLE], root=0)
+        if self.rank0:
+            ids = self.ids
+            self.X0[ids] = self.X_ref[ids] + recv[:, :3]
+            self.V[ids] = recv[:, 3:]
+            np.multiply(self.V, dt, out=self.X1)
+            self.X1 += self.X0
+            step = self.coupling.advance(dt, self.X0, self.X1, self.V)
+            force = step.mean_nodal_force_N
+            self._force_rows[:] = force[ids]
+            p = float(self.droplet.momentum_kg_m_s()[2])
+            self._impulse_z += float(step.nodal_impulse_N_s[:, 2].sum())
+            self._row = {
+                "droplet/momentum_z": p,
+                "droplet/kinetic_energy": float(self.droplet.kinetic_energy_J()),
+                "droplet/max_penetration": float(step.max_penetration_m),
+                "droplet/momentum_balance": (self.p0 - p) - self._impulse_z,
+                "droplet/substeps": float(step.n_substeps),
+            }
+        rows = self._force_rows if self.rank0 else None
+        comm.Scatterv([rows, self.counts * 3, self.displs * 3, MPI.DOUBLE], self._force_local)
+        extra = self.extra
+        for c in range(3):
+            extra[self.dofs[:, c]] = self._force_local[:, c]
+        return extra
+
+    def record(self) -> dict[str, float]:
+        return self._row
+
+    def write_output(self, t_s: float) -> None:
+        """Particle positions, velocities and pressures at a field output time (rank 0)."""
+        if not self.rank0:
+            return
+        import h5py
+
+        name = f"t{len(self._outputs):03d}"
+        mode = "a" if self._outputs else "w"
+        d = self.droplet
+        with h5py.File(self.out / "droplet.h5", mode) as f:
+            g = f.create_group(name)
+            g["x_m"], g["v_m_s"], g["p_Pa"] = d.x_m, d.v_m_s, d.pressure_Pa()
+            g.attrs["time_s"] = t_s
+        self._outputs.append((t_s, name))
+        self._write_xdmf()
+
+    def _write_xdmf(self) -> None:
+        n = self.droplet.n_particles
+        grids = []
+        for t, name in self._outputs:
+            grids.append(
+                f"""      <Grid Name="droplet" GridType="Uniform">
+        <Time Value="{t!r}"/>
+        <Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>
+        <Geometry GeometryType="XYZ">
+          <DataItem Dimensions="{n} 3" Format="HDF">droplet.h5:/{name}/x_m</DataItem>
+        </Geometry>
+        <Attribute Name="velocity" AttributeType="Vector" Center="Node">
+          <DataItem Dimensions="{n} 3" Format="HDF">droplet.h5:/{name}/v_m_s</DataItem>
+        </Attribute>
+        <Attribute Name="pressure" AttributeType="Scalar" Center="Node">
+          <DataItem Dimensions="{n}" Format="HDF">droplet.h5:/{name}/p_Pa</DataItem>
+        </Attribute>
+      </Grid>"""
+            )
+        body = "\n".join(grids)
+        (self.out / "droplet.xdmf").write_text(
+            '<?xml version="1.0"?>\n<Xdmf Version="3.0">\n  <Domain>\n'
+            '    <Grid Name="droplet" GridType="Collection" CollectionType="Temporal">\n'
+            f"{body}\n    </Grid>\n  </Domain>\n</Xdmf>\n"
+        )
+
+    def close(self) -> None:
+        pass
+
+    def summary(self, history) -> dict[str, Any]:
+        """SPH-specific figures: raw and 0.1 ms-averaged peak, impulse balance, penetration."""
+        t = history.series("time")
+        f = history.series("force/applied")
+        window = 1e-4
+        smooth = np.zeros_like(f)
+        if t.size > 1:
+            dt = t[1] - t[0]
+            k = max(1, int(round(window / dt)))
+            kernel = np.ones(k) / k
+            smooth = np.convolve(f, kernel, mode="same")
+        i = int(np.argmax(smooth)) if smooth.size else 0
+        p = history.series("droplet/momentum_z")
+        d = self.droplet
+        return {
+            "sph_particles": d.n_particles,
+            "sph_dx_m": d.dx_m,
+            "sph_sound_speed_m_s": d.c0_m_s,
+            "sph_substeps": int(history.series("droplet/substeps").sum()),
+            "peak_contact_force_0p1ms_avg_N": float(smooth[i]) if smooth.size else 0.0,
+            "peak_contact_force_0p1ms_avg_time_s": float(t[i]) if t.size else 0.0,
+            "impulse_contact_N_s": trapezoid(f, t),
+            "droplet_momentum_lost_kg_m_s": float(self.p0 - p[-1]) if p.size else 0.0,
+            "droplet_initial_momentum_kg_m_s": self.p0,
+            "max_momentum_balance_error_kg_m_s": float(
+                np.abs(history.series("droplet/momentum_balance")).max(initial=0.0)
+            ),
+            "max_penetration_m": float(history.series("droplet/max_penetration").max(initial=0)),
+        }
+
+
+def run_sph(case: Case, out_dir, comm: MPI.Comm = MPI.COMM_WORLD, **kwargs) -> dict[str, Any]:
+    """Run a case with the SPH droplet coupled to the substrate (same outputs as ANCM, plus
+    ``droplet.h5``/``droplet.xdmf`` and the ``droplet/*`` series in ``history.h5``)."""
+    from .ancm import run_ancm
+
+    if kwargs.get("quarter"):
+        raise CaseError(f"{case.source}: the SPH model runs on the full substrate only")
+    kwargs["quarter"] = False
+    return run_ancm(case, out_dir, comm, model_name="sph", coupler_factory=SPHCoupler, **kwargs)
