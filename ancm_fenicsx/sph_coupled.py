@@ -59,6 +59,7 @@ class SPHCoupler:
         self._force_local = np.zeros((self.own.size, 3))
         self.extra = np.zeros(solver.n_own)
         if self.rank0:
+            _unbind_from_one_core()
             xy = np.concatenate(xy)
             xs, ys = np.unique(np.round(xy[:, 0], 12)), np.unique(np.round(xy[:, 1], 12))
             i = np.searchsorted(xs, np.round(xy[:, 0], 12))
@@ -238,6 +239,17 @@ class SPHCoupler:
             ),
             "max_penetration_m": float(history.series("droplet/max_penetration").max(initial=0)),
         }
+
+
+def _unbind_from_one_core() -> None:
+    """mpirun binds each rank to one core; the droplet's numba threads on rank 0 need all of
+    them while the other ranks wait for its contact forces."""
+    import os
+
+    try:
+        os.sched_setaffinity(0, range(os.cpu_count() or 1))
+    except (AttributeError, OSError):  # pragma: no cover - platform without affinity
+        pass
 
 
 def run_sph(case: Case, out_dir, comm: MPI.Comm = MPI.COMM_WORLD, **kwargs) -> dict[str, Any]:

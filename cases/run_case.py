@@ -7,10 +7,13 @@ Exit codes: 0 complete, 2 bad input (case file, flags, time step), 3 interrupted
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+# ranks waiting in MPI yield the core (the SPH droplet's threads on rank 0 use it meanwhile)
+os.environ.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
 
 from mpi4py import MPI  # noqa: E402
 
