@@ -1,0 +1,135 @@
+"""SPH convergence table: case 1 on the rigid wall and coupled to the substrate.
+
+    mpirun -n 2 .venv/bin/python benchmarks/bench_sph.py [--dx 12,18,24] [--t-end 3e-3]
+        [--models rigid,coupled] [--coupled-mesh paper|coarse]
+
+For each resolution dx = R0/n it prints particles, SPH steps, wall time, the raw peak contact
+force and its time, the 0.1 ms-averaged peak and its time, and the impulse against the momentum
+the droplet lost. The rigid wall runs on rank 0 (numba threads over every core); the coupled
+case runs the full model of the paper's mesh (``paper``) or a 8 x 8 x 3 mm block with 250 um
+elements (``coarse``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+os.environ.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
+
+from mpi4py import MPI  # noqa: E402
+
+from ancm_fenicsx.config import load_case  # noqa: E402
+from ancm_fenicsx.load import empirical_peak_force_N  # noqa: E402
+from ancm_fenicsx.sph_coupled import run_sph  # noqa: E402
+
+COARSE = [
+    "substrate.length_m=8e-3",
+    "substrate.width_m=8e-3",
+    "substrate.height_m=3e-3",
+    "substrate.h_top_m=250e-6",
+    "substrate.h_bottom_m=300e-6",
+]
+
+
+def rigid(case, n: int, t_end: float) -> dict:
+    from sph import run_rigid_wall
+
+    d = case.droplet
+    os.sched_setaffinity(0, range(os.cpu_count() or 1))
+    t0 = time.perf_counter()
+    r = run_rigid_wall(
+        d["radius_m"],
+        d["speed_m_s"],
+        d["density_kg_m3"],
+        d["kinematic_viscosity_m2_s"],
+        dx_m=d["radius_m"] / n,
+        end_time_s=t_end,
+    )
+    wall = time.perf_counter() - t0
+    peak_avg, t_avg = r.smoothed_peak(1e-4)
+    return dict(
+        model="rigid",
+        n=n,
+        particles=r.n_particles,
+        steps=r.n_steps,
+        wall_s=wall,
+        peak_N=r.peak_force_N,
+        peak_t=r.peak_time_s,
+        avg_N=peak_avg,
+        avg_t=t_avg,
+        impulse=r.impulse_N_s,
+        lost=r.momentum_lost_kg_m_s,
+    )
+
+
+def coupled(case_path, n: int, t_end: float, mesh: str, comm) -> dict:
+    overrides = [f"sph.dx_m={1.5e-3 / n!r}"] + (COARSE if mesh == "coarse" else [])
+    case = load_case(case_path, overrides + ["run.output_times_s=[]"])
+    case.sph["dx_m"] = case.droplet["radius_m"] / n
+    out = tempfile.mkdtemp(prefix="bench-sph-") if comm.rank == 0 else None
+    out = comm.bcast(out, root=0)
+    t0 = time.perf_counter()
+    s = run_sph(case, out, comm, t_end_s=t_end, verbose=False)
+    wall = time.perf_counter() - t0
+    return dict(
+        model=f"coupled ({mesh})",
+        n=n,
+        particles=s["sph_particles"],
+        steps=s["sph_substeps"],
+        wall_s=wall,
+        peak_N=s["peak_applied_force_N"],
+        peak_t=s["peak_applied_force_time_s"],
+        avg_N=s["peak_contact_force_0p1ms_avg_N"],
+        avg_t=s["peak_contact_force_0p1ms_avg_time_s"],
+        impulse=s["impulse_contact_N_s"],
+        lost=s["droplet_momentum_lost_kg_m_s"],
+    )
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--case", default=str(Path(__file__).parents[1] / "cases/case1.toml"))
+    parser.add_argument("--dx", default="12,18,24", help="resolutions n in dx = R0/n")
+    parser.add_argument("--t-end", type=float, default=3e-3)
+    parser.add_argument("--models", default="rigid,coupled")
+    parser.add_argument("--coupled-mesh", default="paper", choices=("paper", "coarse"))
+    args = parser.parse_args()
+    comm = MPI.COMM_WORLD
+    case = load_case(args.case)
+    rows = []
+    for n in (int(v) for v in args.dx.split(",")):
+        if "rigid" in args.models:
+            row = rigid(case, n, args.t_end) if comm.rank == 0 else None
+            rows.append(comm.bcast(row, root=0))
+        if "coupled" in args.models:
+            rows.append(coupled(args.case, n, args.t_end, args.coupled_mesh, comm))
+    if comm.rank == 0:
+        d = case.droplet
+        f_emp = empirical_peak_force_N(d["density_kg_m3"], d["speed_m_s"], d["radius_m"])
+        print(
+            f"case 1, to t = {args.t_end * 1e3:.2f} ms, {comm.size} rank(s); empirical peak "
+            f"3.36 rho U0^2 R0^2 = {f_emp:.4f} N"
+        )
+        print(
+            f"{'model':17s} {'dx':>6s} {'particles':>9s} {'steps':>6s} {'wall s':>7s} "
+            f"{'raw peak N':>10s} {'at ms':>6s} {'0.1ms-avg N':>11s} {'at ms':>6s} "
+            f"{'impulse/lost':>12s}"
+        )
+        for r in rows:
+            print(
+                f"{r['model']:17s} R0/{r['n']:<3d} {r['particles']:9,d} {r['steps']:6d} "
+                f"{r['wall_s']:7.0f} {r['peak_N']:10.4f} {r['peak_t'] * 1e3:6.3f} "
+                f"{r['avg_N']:11.4f} {r['avg_t'] * 1e3:6.3f} {r['impulse'] / r['lost']:12.4f}"
+            )
+        print("paper (ABAQUS SPH, 16 cores): 1,540 min for the coupled case 1")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
