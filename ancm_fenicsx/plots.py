@@ -14,7 +14,13 @@ import numpy as np
 
 from .load import empirical_peak_force_N
 
-__all__ = ["EXPERIMENT_PEAK_TIME_S", "load_history", "plot_displacements", "plot_forces"]
+__all__ = [
+    "EXPERIMENT_PEAK_TIME_S",
+    "load_history",
+    "moving_average",
+    "plot_displacements",
+    "plot_forces",
+]
 
 #: The experiment's peak-force time (paper Fig. 4 caption) [s].
 EXPERIMENT_PEAK_TIME_S = 0.45e-3
@@ -56,6 +62,24 @@ def _pyplot():
     return plt
 
 
+def moving_average(t: np.ndarray, f: np.ndarray, window_s: float) -> np.ndarray:
+    """Centred moving average of a sampled series over ``window_s`` (trapezoidal)."""
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(t))])
+    lo = np.clip(t - window_s / 2, t[0], t[-1])
+    hi = np.clip(t + window_s / 2, t[0], t[-1])
+    width = np.maximum(hi - lo, 1e-300)
+    return (np.interp(hi, t, cum) - np.interp(lo, t, cum)) / width
+
+
+def _time_ms(h: dict) -> np.ndarray:
+    """Time since first contact [ms]: SPH runs start one dx above the face."""
+    a = h["attrs"]
+    shift = a.get("sph.first_contact_time_s")
+    if shift is None and "sph.contact_distance_m" in a:  # runs written before that attribute
+        shift = (a["sph.dx_m"] - a["sph.contact_distance_m"]) / a["droplet.speed_m_s"]
+    return (h["time"] - float(shift or 0.0)) * 1e3
+
+
 def plot_forces(runs: dict[str, dict], path: str | Path, title: str = "") -> Path:
     """Contact force against time (paper Fig. 4) for one or more runs (label -> history)."""
     plt = _pyplot()
@@ -66,53 +90,47 @@ def plot_forces(runs: dict[str, dict], path: str | Path, title: str = "") -> Pat
     styles = iter([("-", "#d62728"), ("--", "#1f77b4"), ("-.", "#2ca02c"), ("-", "#9467bd")])
     for label, h in runs.items():
         ls, col = next(styles)
-        ax.plot(
-            h["time"] * 1e3,
-            h["force/surface"],
-            ls,
-            color=col,
-            lw=1.6,
-            label=f"{label}: surface force",
-        )
-        if "force/applied" in h and label.lower().startswith("ancm"):
+        t = _time_ms(h)
+        if "droplet/momentum_z" in h:  # SPH: the raw force carries lattice-layer spikes
+            f = h["force/applied"]
+            ax.plot(t, f, "-", color=col, lw=0.5, alpha=0.35, label=f"{label}: contact (raw)")
             ax.plot(
-                h["time"] * 1e3,
-                h["force/applied"],
+                t,
+                moving_average(h["time"], f, 1e-4),
                 ls,
                 color=col,
-                lw=0.8,
-                alpha=0.5,
-                label=f"{label}: applied load",
+                lw=1.8,
+                label=f"{label}: contact, 0.1 ms average",
             )
+            continue
+        ax.plot(t, h["force/surface"], ls, color=col, lw=1.6, label=f"{label}: surface force")
+        ax.plot(
+            t, h["force/applied"], ls, color=col, lw=0.8, alpha=0.5, label=f"{label}: applied load"
+        )
     a = first["attrs"]
     f_emp = empirical_peak_force_N(
         a["droplet.density_kg_m3"], a["droplet.speed_m_s"], a["droplet.radius_m"]
     )
-    ax.axhline(f_emp, color="0.4", lw=1.0, ls="--")
-    ax.text(
-        t_ms[-1],
+    ax.axhline(
         f_emp,
-        f"empirical peak 3.36 $\\rho U_0^2 R_0^2$ = {f_emp:.4f} N",
-        ha="right",
-        va="bottom",
-        fontsize=8,
-        color="0.3",
+        color="0.4",
+        lw=1.0,
+        ls="--",
+        label=f"empirical peak 3.36 $\\rho U_0^2 R_0^2$ = {f_emp:.4f} N",
     )
-    ax.axvline(EXPERIMENT_PEAK_TIME_S * 1e3, color="0.4", lw=1.0, ls="-.")
-    ax.text(
-        EXPERIMENT_PEAK_TIME_S * 1e3,
-        ax.get_ylim()[0],
-        " experiment peak 0.45 ms",
-        rotation=90,
-        va="bottom",
-        fontsize=8,
-        color="0.3",
-    )
-    ax.set_xlabel("time T [ms]")
+    if EXPERIMENT_PEAK_TIME_S * 1e3 < t_ms[-1]:
+        ax.axvline(
+            EXPERIMENT_PEAK_TIME_S * 1e3,
+            color="0.4",
+            lw=1.0,
+            ls="-.",
+            label="experiment's peak time, 0.45 ms",
+        )
+    ax.set_xlabel("time since impact T [ms]")
     ax.set_ylabel("contact force F [N]")
     ax.set_xlim(0, t_ms[-1])
     ax.set_title(title or "Contact force on the impact face")
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     fig.savefig(path, dpi=150)
     plt.close(fig)
@@ -148,22 +166,24 @@ def plot_displacements(runs: dict[str, dict], path: str | Path, title: str = "")
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description="figures of one run")
-    parser.add_argument("run_dir")
-    parser.add_argument("--out", default=None, help="folder for the PNGs (default: run_dir)")
+    parser = argparse.ArgumentParser(description="figures of one or more runs (same case)")
+    parser.add_argument("run_dirs", nargs="+")
+    parser.add_argument("--out", default=None, help="folder for the PNGs (default: first run)")
     args = parser.parse_args(argv)
-    h = load_history(args.run_dir)
-    out = Path(args.out or args.run_dir)
+    runs = {}
+    for run_dir in args.run_dirs:
+        h = load_history(run_dir)
+        runs[str(h["attrs"].get("model", "ancm")).upper()] = h
+    first = next(iter(runs.values()))
+    out = Path(args.out or args.run_dirs[0])
     out.mkdir(parents=True, exist_ok=True)
-    model = str(h["attrs"].get("model", "ancm")).upper()
-    name = h["attrs"].get("case.name", "")
-    e = h["attrs"].get("substrate.youngs_modulus_Pa", float("nan"))
+    models = " vs ".join(runs)
+    name = first["attrs"].get("case.name", "")
+    e = first["attrs"].get("substrate.youngs_modulus_Pa", float("nan"))
     sub = f"{name}, E = {e:,.0f} Pa"
     for p in (
-        plot_forces({model: h}, out / "force.png", f"{model} contact force ({sub})"),
-        plot_displacements(
-            {model: h}, out / "displacement.png", f"{model} surface displacement ({sub})"
-        ),
+        plot_forces(runs, out / "force.png", f"{models} contact force ({sub})"),
+        plot_displacements(runs, out / "displacement.png", f"{models} displacement ({sub})"),
     ):
         print(f"wrote {p}")
     return 0

@@ -116,6 +116,11 @@ class SPHCoupler:
         if self.rank0:
             s = self.droplet.summary()
             info.update({f"sph.{k}": v for k, v in s.items() if isinstance(v, (int, float, str))})
+            # the lowest particles start one dx above the face and touch at the contact distance
+            gap = -float(self.droplet.x_m[:, 2].max())  # lowest particles at z = -gap
+            info["sph.first_contact_time_s"] = (gap - self.droplet.contact_law.distance_m) / (
+                self.droplet.v_m_s[:, 2].max()
+            )
         return info
 
     @staticmethod
