@@ -131,13 +131,14 @@ class FaceQuadrature:
         d_xi = np.stack([-(1 - eta), (1 - eta), eta, -eta], axis=1)
         d_eta = np.stack([-(1 - xi), -xi, xi, (1 - xi)], axis=1)
         facets = facet_tags.indices[facet_tags.values == tag]
+        z_tol = 1e-12 + 1e-9 * float(np.abs(coords[:, 2]).max(initial=0.0))
         points, dofs, weights = [], [], []
         for facet in facets:
             cell = f2c.links(facet)[0]
             if cell >= n_owned_cells:
                 continue
             nodes = V.dofmap.cell_dofs(cell)
-            on_face = nodes[np.abs(coords[nodes, 2]) < 1e-12 + 1e-9 * np.abs(coords[:, 2]).max()]
+            on_face = nodes[np.abs(coords[nodes, 2]) < z_tol]
             if on_face.size != 4:
                 raise RuntimeError("an impact facet does not have 4 nodes on z = 0")
             xy = coords[on_face, :2]
