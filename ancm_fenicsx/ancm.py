@@ -24,6 +24,7 @@ from . import __version__, compat
 from .config import Case, CaseError
 from .load import AnalyticalLoad, PressureLoad, TabulatedLoad
 from .outputs import HistoryWriter, summarize, write_summary
+from .section import SectionSampler, default_section_grid
 from .solver import ExplicitSolver
 from .substrate import ElasticMaterial
 
@@ -228,7 +229,23 @@ def run_ancm(
     )
     fields = dolfinx.io.XDMFFile(comm, str(out / "fields.xdmf"), "w")
     fields.write_mesh(solver.mesh)
-    output_times = sorted(t for t in case.run["output_times_s"] if t <= n_steps * dt + 1e-15)
+    sub, r0 = case.substrate, case.droplet["radius_m"]
+    section = SectionSampler(
+        solver.mesh,
+        comm,
+        *default_section_grid(
+            min(3.0 * r0, 0.49 * sub["width_m"]),
+            min(2.0 * r0, 0.99 * sub["height_m"]),
+            0.5 * sub["h_top_m"],
+            quarter,
+        ),
+        out / "section.h5",
+    )
+    # SPH runs start one dx above the face: their output times count from first contact
+    t_origin = getattr(coupler, "time_origin_s", 0.0)
+    output_times = sorted(
+        t + t_origin for t in case.run["output_times_s"] if t + t_origin <= n_steps * dt + 1e-15
+    )
     written_times: list[float] = []
     if isinstance(load, AnalyticalLoad):
         analytical = load.force_N
@@ -252,6 +269,7 @@ def run_ancm(
                 vm.interpolate(vm_expr)
                 fields.write_function(solver.u_fn, solver.t_s)
                 fields.write_function(vm, solver.t_s)
+                section.write(solver.t_s, solver.u_fn, vm)
                 written_times.append(solver.t_s)
                 if coupler is not None:
                     coupler.write_output(solver.t_s)
@@ -335,6 +353,7 @@ def run_ancm(
                 "ranks": comm.size,
                 "quarter": quarter,
                 "field_output_times_s": written_times,
+                "time_origin_s": t_origin,
                 "p_wave_speed_m_s": material.p_wave_speed_m_s,
                 "s_wave_speed_m_s": material.s_wave_speed_m_s,
             },

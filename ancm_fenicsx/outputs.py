@@ -28,6 +28,8 @@
   while running and after an interruption) and ``status``.
 * ``summary.json``: peaks and their times, probe extremes, energy-balance error, sizes, timing.
 * ``fields.xdmf`` (+ ``.h5``): displacement [m] and von Mises stress [Pa] at the output times.
+* ``section.h5``: u_y, u_z [m] and von Mises [Pa] on the y-z symmetry plane at the output
+  times, sampled on a regular grid (:mod:`ancm_fenicsx.section`) for the paper's Figs. 5/11.
 """
 
 from __future__ import annotations

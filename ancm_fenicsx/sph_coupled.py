@@ -108,7 +108,11 @@ class SPHCoupler:
             self._outputs: list[tuple[float, str]] = []
             self._h5 = None
             self.out = out
-        comm.Barrier()
+            # the lowest particles start one dx above the face and touch at the contact distance
+            gap = -float(self.droplet.x_m[:, 2].max())  # lowest particles at z = -gap
+            origin = (gap - self.droplet.contact_law.distance_m) / self.droplet.v_m_s[:, 2].max()
+        #: simulated time of first contact [s]: field outputs are taken at t_out + this
+        self.time_origin_s = float(comm.bcast(origin if self.rank0 else None, root=0))
 
     # -------------------------------------------------------------- hooks for the run loop
     def attributes(self) -> dict[str, Any]:
@@ -116,11 +120,7 @@ class SPHCoupler:
         if self.rank0:
             s = self.droplet.summary()
             info.update({f"sph.{k}": v for k, v in s.items() if isinstance(v, (int, float, str))})
-            # the lowest particles start one dx above the face and touch at the contact distance
-            gap = -float(self.droplet.x_m[:, 2].max())  # lowest particles at z = -gap
-            info["sph.first_contact_time_s"] = (gap - self.droplet.contact_law.distance_m) / (
-                self.droplet.v_m_s[:, 2].max()
-            )
+        info["sph.first_contact_time_s"] = self.time_origin_s
         return info
 
     @staticmethod
@@ -230,6 +230,7 @@ class SPHCoupler:
         p = history.series("droplet/momentum_z")
         d = self.droplet
         return {
+            "time_origin_s": self.time_origin_s,
             "sph_particles": d.n_particles,
             "sph_dx_m": d.dx_m,
             "sph_sound_speed_m_s": d.c0_m_s,

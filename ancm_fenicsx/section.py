@@ -1,0 +1,127 @@
+"""Fields on the y-z symmetry plane (x = 0), sampled from the distributed FE solution.
+
+The paper's Figs. 5 and 11 show von Mises stress and vertical displacement "with a view cut at
+the y-z plane of symmetry". At each field output time every rank evaluates the displacement and
+the von Mises stress at the grid points that lie in cells it owns (each point is claimed by the
+lowest rank that finds it, decided once by an ``Allreduce(MIN)``); one ``Reduce(SUM)`` brings
+the section to rank 0, which appends it to ``section.h5``:
+
+=============== ================ =============================================================
+dataset         units            meaning
+=============== ================ =============================================================
+y_m             m                grid abscissae on the plane x = 0 (y >= 0 in a quarter model)
+z_m             m                grid depths, z >= 0 into the substrate
+time_s          s                the field output times
+u_y, u_z        m                displacement components, shape (n_t, n_z, n_y); u_z > 0 is a
+                                 depression
+von_mises       Pa               von Mises stress (of the deviatoric stress; DG0, per cell)
+=============== ================ =============================================================
+
+This happens a handful of times per run, outside the step loop's hot path.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from mpi4py import MPI
+
+from . import compat
+
+__all__ = ["SectionSampler", "default_section_grid"]
+
+
+def default_section_grid(
+    half_width_m: float, depth_m: float, spacing_m: float, quarter: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """Regular (y, z) grid on the plane x = 0.
+
+    Args:
+        half_width_m: the grid spans |y| <= half_width_m (0 <= y in a quarter model).
+        depth_m: and 0 <= z <= depth_m.
+        spacing_m: target point spacing.
+        quarter: only y >= 0.
+    """
+    ny = max(2, int(round(half_width_m / spacing_m)) + 1)
+    nz = max(2, int(round(depth_m / spacing_m)) + 1)
+    y = np.linspace(0.0, half_width_m, ny)
+    if not quarter:
+        y = np.concatenate([-y[:0:-1], y])
+    return y, np.linspace(0.0, depth_m, nz)
+
+
+class SectionSampler:
+    """Samples u and von Mises on a (y, z) grid at x = 0 and writes ``section.h5`` (rank 0).
+
+    Collective: construct and call :meth:`write` on every rank of ``comm``.
+
+    Args:
+        mesh: the substrate mesh (z into the substrate, impact face z = 0).
+        comm: the run's communicator.
+        y_m: grid abscissae [m].
+        z_m: grid depths [m].
+        path: the HDF5 file rank 0 writes.
+    """
+
+    def __init__(self, mesh, comm: MPI.Comm, y_m: np.ndarray, z_m: np.ndarray, path: Path):
+        self.comm = comm
+        self.y_m = np.asarray(y_m, dtype=float)
+        self.z_m = np.asarray(z_m, dtype=float)
+        Y, Z = np.meshgrid(self.y_m, self.z_m)  # (n_z, n_y)
+        points = np.column_stack([np.zeros(Y.size), Y.ravel(), Z.ravel()])
+        n_owned = mesh.topology.index_map(3).size_local
+        tree = compat.bounding_box_tree(mesh, 3, np.arange(n_owned, dtype=np.int32))
+        found = compat.colliding_cells(mesh, tree, points)
+        claim = np.array([comm.rank if len(c) else comm.size for c in found], dtype=np.int64)
+        owner = np.empty_like(claim)
+        comm.Allreduce(claim, owner, op=MPI.MIN)
+        if np.any(owner == comm.size):
+            bad = points[owner == comm.size][:3]
+            raise ValueError(f"section points outside the substrate, e.g. {bad.tolist()}")
+        mine = np.flatnonzero(owner == comm.rank)
+        self._index = mine
+        self._points = points[mine]
+        self._cells = np.array([found[i][0] for i in mine], dtype=np.int32)
+        self._local = np.zeros((3, points.shape[0]))
+        self._global = np.zeros_like(self._local) if comm.rank == 0 else None
+        self.path = Path(path)
+        self.n_written = 0
+        if comm.rank == 0:
+            import h5py
+
+            with h5py.File(self.path, "w") as f:
+                f.attrs["plane"] = "x = 0 (the y-z plane of symmetry)"
+                f.attrs["sign_convention"] = "z points into the substrate; u_z > 0 is a depression"
+                for name, data in (("y_m", self.y_m), ("z_m", self.z_m)):
+                    f[name] = data
+                    f[name].attrs["units"] = "m"
+                f.create_dataset("time_s", (0,), maxshape=(None,), dtype="f8")
+                f["time_s"].attrs["units"] = "s"
+                shape = (0, self.z_m.size, self.y_m.size)
+                for name, unit in (("u_y", "m"), ("u_z", "m"), ("von_mises", "Pa")):
+                    f.create_dataset(name, shape, maxshape=(None,) + shape[1:], dtype="f8")
+                    f[name].attrs["units"] = unit
+
+    def write(self, t_s: float, u, von_mises) -> None:
+        """Sample the displacement Function ``u`` and the DG0 ``von_mises`` and append them."""
+        self._local[:] = 0.0
+        if self._index.size:
+            uv = u.eval(self._points, self._cells).reshape(self._index.size, -1)
+            vm = von_mises.eval(self._points, self._cells).reshape(self._index.size)
+            self._local[0, self._index] = uv[:, 1]
+            self._local[1, self._index] = uv[:, 2]
+            self._local[2, self._index] = vm
+        self.comm.Reduce(self._local, self._global, op=MPI.SUM, root=0)
+        if self.comm.rank == 0:
+            import h5py
+
+            shape = (self.z_m.size, self.y_m.size)
+            with h5py.File(self.path, "a") as f:
+                i = self.n_written
+                f["time_s"].resize(i + 1, axis=0)
+                f["time_s"][i] = t_s
+                for k, name in enumerate(("u_y", "u_z", "von_mises")):
+                    f[name].resize(i + 1, axis=0)
+                    f[name][i] = self._global[k].reshape(shape)
+        self.n_written += 1
