@@ -1,0 +1,160 @@
+"""The applicability limit of ANCM: the modulus where its surface response meets the SPH one.
+
+The paper (section 3.2.3) compares the vertical displacement at r = 1.0 mm (2/3 R0) of the two
+models over five stiffnesses and takes as the limit the stiffness where "the initial surface
+elevation obtained by ANCM protrudes almost the same amount as the results from SPH" (E about
+10,000 Pa). Computed here: the difference d(E) = m_ANCM(E) - m_SPH(E) of a metric m, taken as
+piecewise linear in log E, and its zero crossing(s).
+
+Metrics of one probe history u_z(t) (positive = depression):
+
+* ``initial_elevation``: the largest elevation max(-u_z) before the surface first goes into
+  depression, i.e. over t <= t*, where t* is the first time after the elevation began at which
+  u_z > 0 (the whole record if it never does);
+* ``max_depression``: max(u_z) over the record.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import numpy as np
+
+__all__ = [
+    "METRICS",
+    "CriticalModulus",
+    "NoCrossingError",
+    "critical_modulus",
+    "initial_elevation",
+    "max_depression",
+    "probe_metric",
+]
+
+
+class NoCrossingError(ValueError):
+    """The two models' metrics do not cross over the moduli given."""
+
+
+def initial_elevation(t_s: np.ndarray, uz_m: np.ndarray) -> tuple[float, float]:
+    """Largest elevation before the first depression: (value [m] >= 0, time [s])."""
+    t, u = np.asarray(t_s, float), np.asarray(uz_m, float)
+    below = np.flatnonzero(u < 0.0)
+    if below.size == 0:
+        return 0.0, float(t[0]) if t.size else math.nan
+    start = below[0]
+    after = np.flatnonzero(u[start:] > 0.0)
+    stop = start + after[0] if after.size else u.size
+    i = start + int(np.argmin(u[start:stop]))
+    return float(-u[i]), float(t[i])
+
+
+def max_depression(t_s: np.ndarray, uz_m: np.ndarray) -> tuple[float, float]:
+    """Largest depression over the record: (value [m] >= 0, time [s])."""
+    t, u = np.asarray(t_s, float), np.asarray(uz_m, float)
+    i = int(np.argmax(u))
+    return float(max(u[i], 0.0)), float(t[i])
+
+
+METRICS = {"initial_elevation": initial_elevation, "max_depression": max_depression}
+
+
+def probe_metric(history: dict, metric: str, radius_m: float = 1.0e-3) -> tuple[float, float]:
+    """A metric of the probe at ``radius_m`` of a run's history (see :mod:`ancm_fenicsx.plots`)."""
+    if metric not in METRICS:
+        raise ValueError(f"unknown metric {metric!r}: choose from {sorted(METRICS)}")
+    radii = np.asarray(history["probes/radius"])
+    j = int(np.argmin(np.abs(radii - radius_m)))
+    if abs(radii[j] - radius_m) > 1e-9:
+        raise ValueError(f"no probe at r = {radius_m} m (probes: {radii.tolist()})")
+    return METRICS[metric](history["time"], history["probes/uz"][:, j])
+
+
+@dataclass(frozen=True)
+class CriticalModulus:
+    """Where ANCM's metric crosses the SPH one.
+
+    Attributes:
+        metric: the metric's name.
+        E_crit_Pa: the crossing at the highest modulus (the conservative limit).
+        crossings_Pa: every crossing, high to low.
+        bracket_Pa: the two sampled moduli around ``E_crit_Pa`` (low, high).
+        E_Pa, ancm, sph: the samples, sorted by modulus.
+    """
+
+    metric: str
+    E_crit_Pa: float
+    crossings_Pa: tuple[float, ...]
+    bracket_Pa: tuple[float, float]
+    E_Pa: tuple[float, ...]
+    ancm: tuple[float, ...]
+    sph: tuple[float, ...]
+
+    def __str__(self) -> str:
+        lo, hi = self.bracket_Pa
+        more = (
+            f" (other crossings: {', '.join(f'{e:,.0f}' for e in self.crossings_Pa[1:])} Pa)"
+            if len(self.crossings_Pa) > 1
+            else ""
+        )
+        return (
+            f"critical E from {self.metric}: {self.E_crit_Pa:,.0f} Pa, between the samples "
+            f"{lo:,.0f} and {hi:,.0f} Pa{more}"
+        )
+
+
+def critical_modulus(
+    E_Pa: Sequence[float] | Iterable[float],
+    ancm: Sequence[float] | Iterable[float],
+    sph: Sequence[float] | Iterable[float],
+    metric: str = "initial_elevation",
+) -> CriticalModulus:
+    """Zero crossing(s) of ancm - sph, linear in log E between samples.
+
+    Args:
+        E_Pa: the moduli sampled (any order, distinct, positive).
+        ancm, sph: the metric of each model at those moduli.
+        metric: the metric's name (for messages).
+
+    Raises:
+        NoCrossingError: if the difference keeps one sign over the samples.
+        ValueError: for fewer than two samples, repeated or non-positive moduli, or NaNs.
+    """
+    E = np.asarray(list(E_Pa), float)
+    a, s = np.asarray(list(ancm), float), np.asarray(list(sph), float)
+    if not (E.size == a.size == s.size) or E.size < 2:
+        raise ValueError("need the same number (>= 2) of moduli, ANCM values and SPH values")
+    if np.any(E <= 0) or np.unique(E).size != E.size:
+        raise ValueError(f"moduli must be positive and distinct, got {E.tolist()}")
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(s))):
+        raise ValueError("metric values must be finite")
+    order = np.argsort(E)
+    E, a, s = E[order], a[order], s[order]
+    x, d = np.log(E), a - s
+    crossings: list[tuple[float, tuple[float, float]]] = []
+    for i in range(E.size - 1):
+        if d[i] == 0.0:
+            crossings.append((float(E[i]), (float(E[i]), float(E[i]))))
+        elif d[i] * d[i + 1] < 0.0:
+            xc = x[i] + (x[i + 1] - x[i]) * d[i] / (d[i] - d[i + 1])
+            crossings.append((float(math.exp(xc)), (float(E[i]), float(E[i + 1]))))
+    if d[-1] == 0.0:
+        crossings.append((float(E[-1]), (float(E[-1]), float(E[-1]))))
+    if not crossings:
+        sign = "above" if d[0] > 0 else "below"
+        raise NoCrossingError(
+            f"no crossing of {metric}: ANCM stays {sign} SPH at every modulus sampled "
+            f"({E[0]:,.0f} to {E[-1]:,.0f} Pa; ANCM - SPH from {d.min():.3g} to {d.max():.3g}). "
+            "The limit, if any, lies outside this range: extend the sweep."
+        )
+    crossings.sort(key=lambda c: -c[0])
+    return CriticalModulus(
+        metric=metric,
+        E_crit_Pa=crossings[0][0],
+        crossings_Pa=tuple(c[0] for c in crossings),
+        bracket_Pa=crossings[0][1],
+        E_Pa=tuple(E.tolist()),
+        ancm=tuple(a.tolist()),
+        sph=tuple(s.tolist()),
+    )
