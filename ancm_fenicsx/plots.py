@@ -147,7 +147,7 @@ def plot_displacements(runs: dict[str, dict], path: str | Path, title: str = "")
         radii = h["probes/radius"]
         for j, r in enumerate(radii):
             ax.plot(
-                h["time"] * 1e3,
+                _time_ms(h),
                 h["probes/uz"][:, j] * 1e6,
                 ls,
                 color=_COLORS[j % 6],
@@ -155,7 +155,7 @@ def plot_displacements(runs: dict[str, dict], path: str | Path, title: str = "")
                 label=f"{label}: r = {r * 1e3:.1f} mm",
             )
     ax.axhline(0.0, color="0.5", lw=0.6)
-    ax.set_xlabel("time T [ms]")
+    ax.set_xlabel("time since impact T [ms]")
     ax.set_ylabel("vertical displacement $u_z$ [µm]  (positive = depression)")
     ax.set_title(title or "Surface displacement at the probe radii")
     ax.legend(fontsize=7, ncol=2 if len(runs) > 1 else 1, loc="upper right")

@@ -1,0 +1,188 @@
+"""Sweeps (resumable, on sub-communicators), the study's figures and the critical-E finder."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from ancm_fenicsx.config import CaseError
+from ancm_fenicsx.limit import (
+    NoCrossingError,
+    critical_modulus,
+    initial_elevation,
+    max_depression,
+)
+from ancm_fenicsx.sweep import SweepError, plan, sweep
+from cases.parametric_study import main as study_main
+from tests.conftest import REPO
+
+CASE1 = str(REPO / "cases/case1.toml")
+TINY = {
+    "substrate.length_m": 8e-3,
+    "substrate.width_m": 8e-3,
+    "substrate.height_m": 3e-3,
+    "substrate.h_top_m": 250e-6,
+    "substrate.h_bottom_m": 300e-6,
+    "sph.dx_m": 1.875e-4,  # R0/8
+    "run.output_times_s": [1e-4],
+    "run.dt_s": 1.2e-6,  # fixed: the default step comes from a power iteration (rtol 1e-4)
+}
+FIGURES = [
+    "fig04_force_case1.png",
+    "fig05_von_mises_case1.png",
+    "fig06_displacement_case1.png",
+    "fig09_force_sph.png",
+    "fig10_force_ancm.png",
+    "fig11_displacement_sections.png",
+    "fig12_displacement_r1mm.png",
+    "limit.png",
+    "table.md",
+    "table.csv",
+    "critical.json",
+]
+
+
+# ------------------------------------------------------------------ the critical-E finder
+@pytest.mark.parametrize("E_crit", [6000.0, 10000.0, 31000.0])
+@pytest.mark.parametrize("slope", [2e-6, -5e-6])
+def test_critical_modulus_recovers_a_known_crossing(E_crit, slope):
+    # d(E) linear in log E is interpolated exactly: the crossing is recovered to round-off
+    E = np.array([47400.0, 20000.0, 12000.0, 10000.0, 4740.0])
+    sph = 1e-5 + 0.0 * E
+    ancm = sph + slope * np.log(E / E_crit)
+    c = critical_modulus(E, ancm, sph)
+    assert c.E_crit_Pa == pytest.approx(E_crit, rel=1e-12)
+    lo, hi = c.bracket_Pa
+    assert lo <= E_crit <= hi and len(c.crossings_Pa) == 1
+
+
+def test_critical_modulus_reports_every_crossing_and_takes_the_highest():
+    E = [4740.0, 10000.0, 20000.0, 47400.0]
+    c = critical_modulus(E, [1.0, -1.0, 1.0, 1.0], [0.0, 0.0, 0.0, 0.0])
+    assert len(c.crossings_Pa) == 2 and c.crossings_Pa[0] > c.crossings_Pa[1]
+    assert c.bracket_Pa == (10000.0, 20000.0)
+    assert c.E_crit_Pa == pytest.approx(math.sqrt(10000.0 * 20000.0))  # midpoint in log E
+
+
+@pytest.mark.parametrize("offset", [1e-6, -1e-6])
+def test_critical_modulus_refuses_inputs_without_a_crossing(offset):
+    E = [47400.0, 20000.0, 4740.0]
+    sph = [1e-5, 2e-5, 3e-5]
+    with pytest.raises(NoCrossingError, match="no crossing"):
+        critical_modulus(E, [s + offset for s in sph], sph)
+
+
+@pytest.mark.parametrize(
+    "E, a, s",
+    [([1e4], [1.0], [0.0]), ([1e4, 1e4], [1.0, -1.0], [0, 0]), ([1e4, 2e4], [math.nan, 1], [0, 0])],
+)
+def test_critical_modulus_rejects_bad_samples(E, a, s):
+    with pytest.raises(ValueError):
+        critical_modulus(E, a, s)
+
+
+def test_probe_metrics_of_a_closed_form_history():
+    # u = -A sin(pi t / T1) for t < T1 (elevation), then +B sin(pi (t - T1) / T2) (depression)
+    t = np.linspace(0.0, 3e-3, 30001)
+    A, B, T1, T2 = 20e-6, 80e-6, 0.3e-3, 1.0e-3
+    u = np.where(t < T1, -A * np.sin(np.pi * t / T1), B * np.sin(np.pi * (t - T1) / T2))
+    u[t > T1 + T2] = -35e-6  # a later, larger elevation is not the initial one
+    e, te = initial_elevation(t, u)
+    assert e == pytest.approx(A, rel=1e-6) and te == pytest.approx(T1 / 2, abs=2e-7)
+    d, td = max_depression(t, u)
+    assert d == pytest.approx(B, rel=1e-6) and td == pytest.approx(T1 + T2 / 2, abs=2e-7)
+
+
+# ------------------------------------------------------------------ planning
+def test_plan_names_validates_and_refuses_bad_input():
+    specs = plan(CASE1, E=[47400, 4740], models=["ancm", "sph"], overrides=TINY)
+    assert [s.name for s in specs] == [
+        "case1-E47400-ancm",
+        "case1-E47400-sph",
+        "case1-E4740-ancm",
+        "case1-E4740-sph",
+    ]
+    assert specs[2].case().substrate["youngs_modulus_Pa"] == 4740.0
+    with pytest.raises(CaseError, match="poisson_ratio"):
+        plan(CASE1, vary={"nu": [0.3, 0.5]}, models=["ancm"])
+    with pytest.raises(CaseError, match="unknown model"):
+        plan(CASE1, E=[1e4], models=["cfd"])
+    with pytest.raises(SweepError, match="divide"):
+        sweep(CASE1, E=[1e4], models=["ancm"], out="unused", ranks_per_run=3, comm=MPI.COMM_SELF)
+
+
+# ------------------------------------------------------------------ the study, end to end
+def _study(out, *extra):
+    argv = ["--out", str(out), "--cases", CASE1, str(REPO / "cases/case5.toml")]
+    argv += ["--t-end", "2e-4", "--quiet"]
+    for key, value in TINY.items():
+        argv += ["--set", f"{key}={json.dumps(value)}"]
+    return study_main(argv + list(extra))
+
+
+def _mtimes(out):
+    return {p.parent.name: p.stat().st_mtime_ns for p in sorted(out.glob("*/summary.json"))}
+
+
+@pytest.mark.slow
+def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp, comm):
+    out = shared_tmp / "study"
+    assert _study(out) == 0
+    for name in FIGURES:
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    table = (out / "table.md").read_text()
+    for label in ("case1", "case5"):
+        for model in ("ANCM", "SPH"):
+            assert f"| {label} |" in table and f"| {model} |" in table
+    crit = json.loads((out / "critical.json").read_text())
+    assert set(crit) == {"initial_elevation", "max_depression"}
+    first = _mtimes(out)
+    assert len(first) == 4
+
+    # a second call computes nothing
+    comm.Barrier()
+    assert _study(out) == 0
+    assert _mtimes(out) == first
+
+    # a run left incomplete (what an interruption writes) is redone, and only that one
+    comm.Barrier()
+    if comm.rank == 0:
+        p = out / "case5-sph" / "summary.json"
+        s = json.loads(p.read_text())
+        s.update(complete=False, status="interrupted")
+        p.write_text(json.dumps(s))
+    comm.Barrier()
+    assert _study(out) == 0
+    again = _mtimes(out)
+    assert again["case5-sph"] != first["case5-sph"]
+    assert {k: v for k, v in again.items() if k != "case5-sph"} == {
+        k: v for k, v in first.items() if k != "case5-sph"
+    }
+    assert json.loads((out / "case5-sph" / "summary.json").read_text())["complete"]
+
+
+def test_changed_parameters_are_recomputed(shared_tmp, comm):
+    out = shared_tmp / "changed"
+    kw = dict(models=["ancm"], out=out, quarter=True, max_steps=5, verbose=False, comm=comm)
+    (r,) = sweep(CASE1, E=[2e4], overrides=TINY, **kw)
+    t0 = (out / r.name / "summary.json").stat().st_mtime_ns
+    (r,) = sweep(CASE1, E=[2e4], overrides={**TINY, "substrate.poisson_ratio": 0.45}, **kw)
+    assert (out / r.name / "summary.json").stat().st_mtime_ns != t0
+    assert r.history["attrs"]["substrate.poisson_ratio"] == 0.45
+
+
+def test_runs_on_sub_communicators_equal_runs_one_by_one(shared_tmp, comm):
+    if comm.size < 2:
+        pytest.skip("needs two ranks to split: runs in the 2-rank session")
+    kw = dict(E=[47400, 4740], models=["ancm"], overrides=TINY, quarter=True, verbose=False)
+    together = sweep(CASE1, out=shared_tmp / "together", ranks_per_run=1, t_end_s=1e-4, **kw)
+    in_turn = sweep(CASE1, out=shared_tmp / "in-turn", t_end_s=1e-4, **kw)
+    for a, b in zip(together, in_turn, strict=True):
+        assert a.history["attrs"]["ranks"] == 1 and b.history["attrs"]["ranks"] == comm.size
+        for name in ("force/surface", "probes/uz", "energy/strain"):
+            x, y = a.history[name], b.history[name]
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-10 * np.abs(y).max())
