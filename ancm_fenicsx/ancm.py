@@ -32,7 +32,8 @@ __all__ = ["RunInterrupted", "build_load", "build_solver", "run_ancm"]
 
 
 class RunInterrupted(RuntimeError):
-    """The run stopped early (signal, NaN, energy blow-up); outputs are marked incomplete."""
+    """The run stopped early (signal, NaN, blow-up, an unstable coupling); outputs are marked
+    incomplete."""
 
 
 def build_load(case: Case, t_end_s: float | None = None) -> PressureLoad:
@@ -306,6 +307,20 @@ def run_ancm(
                     f"{diag.strain_J:.3g} J exceeds 10 x the external work {energy_ref:.3g} J; "
                     "likely cause: an unstable time step"
                 )
+                break
+            u_peak = float(np.abs(solver.probe_uz).max(initial=0.0))  # the same on every rank
+            if u_peak > case.substrate["height_m"]:
+                status = "blow-up"
+                message = (
+                    f"displacement blow-up at step {n} (t = {diag.time_s:.4g} s): |u_z| = "
+                    f"{u_peak:.3g} m at a probe exceeds the substrate thickness "
+                    f"{case.substrate['height_m']:.3g} m"
+                )
+                break
+            failure = coupler.failure() if hasattr(coupler, "failure") else None
+            if failure:
+                status = "unstable"
+                message = f"at step {n} (t = {diag.time_s:.4g} s): {failure}"
                 break
             if diag.stop_requested:
                 status = "interrupted"

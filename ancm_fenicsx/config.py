@@ -1,9 +1,10 @@
 """Case files: TOML, SI units, validated with errors that name the file and the key.
 
-A case file has the sections ``[case]``, ``[droplet]``, ``[substrate]``, ``[load]``, ``[run]`` (and
-``[sph]`` for the SPH benchmark). :data:`SCHEMA` lists every key with its type, default and
-meaning; ``README.md`` shows an example. Values are validated before any MPI collective is
-reached, so every rank raises the same :class:`CaseError` for a bad file.
+A case file has the sections ``[case]``, ``[droplet]``, ``[substrate]``, ``[load]``, ``[run]``,
+``[sph]`` (the SPH benchmark) and ``[geometry_aware]`` (the geometry-aware ANCM).
+:data:`SCHEMA` lists every key with its type, default and meaning; ``README.md`` shows an
+example. Values are validated before any MPI collective is reached, so every rank raises the
+same :class:`CaseError` for a bad file.
 """
 
 import copy
@@ -67,6 +68,11 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, str]]] = {
         "progress_interval_s": (float, 10.0, "wall-clock seconds between progress lines"),
         "bulk_viscosity": (float, 0.0, "linear bulk-viscosity coefficient b1 (0 = none)"),
     },
+    "geometry_aware": {
+        "follower": (bool, True, "pressure along the deformed face's normal, on its area"),
+        "arrival": (str, "wetted-mean", "effective time from 'wetted-mean', 'local' or 'none'"),
+        "momentum_bound": (bool, True, "end the load once its impulse reaches m U0"),
+    },
     "sph": {
         "dx_m": (float, 0.0, "particle spacing [m]; 0 = R0/24"),
         "sound_speed_m_s": (float, 0.0, "numerical sound speed [m/s]; 0 = derived from U0"),
@@ -75,6 +81,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, str]]] = {
 
 _BOUNDARIES = ("absorbing", "fixed")
 _LOAD_MODELS = ("analytical", "table")
+_ARRIVALS = ("wetted-mean", "local", "none")
 
 
 class CaseError(ValueError):
@@ -278,6 +285,8 @@ def _check_physics(case: Case) -> None:
         fail("run", "bulk_viscosity", "must lie in [0, 1)")
     if not r["progress_interval_s"] > 0:
         fail("run", "progress_interval_s", "must be positive")
+    if case["geometry_aware"]["arrival"] not in _ARRIVALS:
+        fail("geometry_aware", "arrival", f"must be one of {_ARRIVALS}")
     if case.sph["dx_m"] < 0 or case.sph["sound_speed_m_s"] < 0:
         raise CaseError(f"{src}: [sph] dx_m and sound_speed_m_s must be positive (or 0 = auto)")
 

@@ -122,6 +122,19 @@ def _eq2_cut(r, t, out):  # pragma: no cover - numba
             out[i] = 0.0
 
 
+@numba.njit(cache=True)
+def _eq2_cut_pointwise(r, t, t_end, out):  # pragma: no cover - numba
+    c = 3.0 - 16.0 / (3.0 * math.pi**2)
+    for i in range(r.shape[0]):
+        ti = t[i]
+        r2 = r[i] * r[i]
+        if ti <= 0.0 or ti > t_end or r2 > ti * c:
+            out[i] = 0.0
+        else:
+            s = 3.0 * ti - r2
+            out[i] = -(2.0 / math.pi**2) * r2 / s + (3.0 / math.pi) / math.sqrt(s)
+
+
 def pressure_nondim(r, t: float, out: np.ndarray | None = None) -> np.ndarray:
     """Eq. (2) with the eq. (3) cut-off: zero for r > r_max(t) and for t <= 0."""
     r = np.ascontiguousarray(r, dtype=float).ravel()
@@ -212,6 +225,16 @@ class AnalyticalLoad(PressureLoad):
         _eq2_cut(out, t, out)
         out *= self.pressure_scale_Pa
         return out
+
+    def pressure_pointwise_Pa(self, r_m: np.ndarray, t_s: np.ndarray, out: np.ndarray) -> None:
+        """Pressure [Pa] at points with their own times: p(r_i, t_i), the end time included.
+
+        ``r_m`` and ``t_s`` are scaled in place (they are scratch arrays of the caller).
+        """
+        r_m *= 1.0 / self.radius_m
+        t_s *= 1.0 / self.time_scale_s
+        _eq2_cut_pointwise(r_m, t_s, self.end_time_nondim, out)
+        out *= self.pressure_scale_Pa
 
     def support_radius_m(self, t_s):
         t = t_s / self.time_scale_s

@@ -62,7 +62,15 @@ from . import compat
 from .load import PressureLoad
 from .substrate import ElasticMaterial
 
-__all__ = ["ExplicitSolver", "FaceQuadrature", "StableStep", "StepDiagnostics", "TimeStepError"]
+__all__ = [
+    "ExplicitSolver",
+    "FaceQuadrature",
+    "StableStep",
+    "StepDiagnostics",
+    "TimeStepError",
+    "face_gauss_rule",
+    "impact_faces",
+]
 
 #: Facet tags (see ``meshes.substrate.FACET_TAGS``).
 IMPACT, BOTTOM, SIDE, SYM_X, SYM_Y = 1, 2, 3, 4, 5
@@ -105,6 +113,58 @@ class StepDiagnostics:
     stop_requested: bool = False
 
 
+def face_gauss_rule(degree: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """n x n Gauss-Legendre points on the unit square, n = (degree + 2) // 2 (basix's rule).
+
+    Returns:
+        The bilinear shape functions (n_q, 4), their xi- and eta-derivatives (n_q, 4) at the
+        points (nodes counter-clockwise from (0, 0)), and the weights (n_q,).
+    """
+    xg, wg = np.polynomial.legendre.leggauss((degree + 2) // 2)
+    xg, wg = 0.5 * (xg + 1.0), 0.5 * wg
+    xi, eta = np.meshgrid(xg, xg, indexing="ij")
+    xi, eta = xi.ravel(), eta.ravel()
+    wq = np.outer(wg, wg).ravel()
+    shape = np.stack([(1 - xi) * (1 - eta), xi * (1 - eta), xi * eta, (1 - xi) * eta], axis=1)
+    d_xi = np.stack([-(1 - eta), (1 - eta), eta, -eta], axis=1)
+    d_eta = np.stack([-(1 - xi), -xi, xi, (1 - xi)], axis=1)
+    return shape, d_xi, d_eta, wq
+
+
+def impact_faces(V, facet_tags, tag: int = IMPACT) -> tuple[np.ndarray, np.ndarray]:
+    """The impact-face quadrilaterals of the cells this rank owns.
+
+    Returns:
+        Their four nodes (local dof-block indices, counter-clockwise seen from +z), shape
+        (n_faces, 4), and the nodes' (x, y) [m], shape (n_faces, 4, 2).
+    """
+    mesh = V.mesh
+    tdim = mesh.topology.dim
+    mesh.topology.create_connectivity(tdim - 1, tdim)
+    f2c = mesh.topology.connectivity(tdim - 1, tdim)
+    n_owned_cells = mesh.topology.index_map(tdim).size_local
+    coords = V.tabulate_dof_coordinates()
+    facets = facet_tags.indices[facet_tags.values == tag]
+    z_tol = 1e-12 + 1e-9 * float(np.abs(coords[:, 2]).max(initial=0.0))
+    nodes, xys = [], []
+    for facet in facets:
+        cell = f2c.links(facet)[0]
+        if cell >= n_owned_cells:
+            continue
+        cell_nodes = V.dofmap.cell_dofs(cell)
+        on_face = cell_nodes[np.abs(coords[cell_nodes, 2]) < z_tol]
+        if on_face.size != 4:
+            raise RuntimeError("an impact facet does not have 4 nodes on z = 0")
+        xy = coords[on_face, :2]
+        centre = xy.mean(axis=0)
+        order = np.argsort(np.arctan2(xy[:, 1] - centre[1], xy[:, 0] - centre[0]))
+        nodes.append(on_face[order])
+        xys.append(xy[order])
+    if not nodes:
+        return np.zeros((0, 4), dtype=np.int64), np.zeros((0, 4, 2))
+    return np.asarray(nodes, dtype=np.int64), np.asarray(xys, dtype=float)
+
+
 class FaceQuadrature:
     """Gauss points on the impact face and the operator that turns pressures there into forces.
 
@@ -116,35 +176,10 @@ class FaceQuadrature:
     """
 
     def __init__(self, V, facet_tags, degree: int, tag: int = IMPACT):
-        mesh = V.mesh
-        tdim = mesh.topology.dim
-        mesh.topology.create_connectivity(tdim - 1, tdim)
-        f2c = mesh.topology.connectivity(tdim - 1, tdim)
-        n_owned_cells = mesh.topology.index_map(tdim).size_local
-        coords = V.tabulate_dof_coordinates()
-        xg, wg = np.polynomial.legendre.leggauss((degree + 2) // 2)
-        xg, wg = 0.5 * (xg + 1.0), 0.5 * wg
-        xi, eta = np.meshgrid(xg, xg, indexing="ij")
-        xi, eta = xi.ravel(), eta.ravel()
-        wq = np.outer(wg, wg).ravel()
-        shape = np.stack([(1 - xi) * (1 - eta), xi * (1 - eta), xi * eta, (1 - xi) * eta], axis=1)
-        d_xi = np.stack([-(1 - eta), (1 - eta), eta, -eta], axis=1)
-        d_eta = np.stack([-(1 - xi), -xi, xi, (1 - xi)], axis=1)
-        facets = facet_tags.indices[facet_tags.values == tag]
-        z_tol = 1e-12 + 1e-9 * float(np.abs(coords[:, 2]).max(initial=0.0))
+        shape, d_xi, d_eta, wq = face_gauss_rule(degree)
+        faces, face_xy = impact_faces(V, facet_tags, tag)
         points, dofs, weights = [], [], []
-        for facet in facets:
-            cell = f2c.links(facet)[0]
-            if cell >= n_owned_cells:
-                continue
-            nodes = V.dofmap.cell_dofs(cell)
-            on_face = nodes[np.abs(coords[nodes, 2]) < z_tol]
-            if on_face.size != 4:
-                raise RuntimeError("an impact facet does not have 4 nodes on z = 0")
-            xy = coords[on_face, :2]
-            centre = xy.mean(axis=0)
-            order = np.argsort(np.arctan2(xy[:, 1] - centre[1], xy[:, 0] - centre[0]))
-            on_face, xy = on_face[order], xy[order]
+        for on_face, xy in zip(faces, face_xy, strict=True):
             x = shape @ xy
             jx, jy = d_xi @ xy, d_eta @ xy
             det = np.abs(jx[:, 0] * jy[:, 1] - jx[:, 1] * jy[:, 0])

@@ -43,7 +43,7 @@ ALIASES = {
     "R0": "droplet.radius_m",
 }
 
-MODELS = ("ancm", "sph")
+MODELS = ("ancm", "sph", "ancm-ga")
 
 
 class SweepError(RuntimeError):
@@ -56,10 +56,10 @@ class RunSpec:
 
     Attributes:
         label: the case's label in the sweep (``case1`` or ``case1-E20000``).
-        model: ``"ancm"`` or ``"sph"``.
+        model: ``"ancm"``, ``"sph"`` or ``"ancm-ga"`` (geometry-aware ANCM).
         case_path: the TOML case file.
         overrides: ``{"section.key": value}`` applied on top of the file.
-        quarter: quarter model (ANCM only; ``None`` = the case's setting).
+        quarter: quarter model (ANCM models only; ``None`` = the case's setting).
         t_end_s: simulated time (``None`` = the case's).
         max_steps: step cap for short runs.
     """
@@ -86,10 +86,15 @@ class RunSpec:
         quarter = case.run["quarter"] if self.quarter is None else self.quarter
         return {
             "model": self.model,
-            "quarter": bool(quarter) if self.model == "ancm" else False,
+            "quarter": bool(quarter) if self.model != "sph" else False,
             "t_end_s": self.t_end_s,
             "max_steps": self.max_steps,
-            "case": {k: v for k, v in case.flat().items() if k not in _NOT_PHYSICS},
+            "case": {
+                k: v
+                for k, v in case.flat().items()
+                if k not in _NOT_PHYSICS
+                and (self.model == "ancm-ga" or not k.startswith("geometry_aware."))
+            },
         }
 
     def cost(self) -> float:
@@ -215,8 +220,8 @@ def plan(
         vary: ``{"section.key" or alias: values}``; the sweep is their Cartesian product.
             Aliases: ``E``, ``nu``, ``U0``, ``R0``.
         overrides: ``{"section.key": value}`` applied to every run.
-        models: ``"ancm"`` and/or ``"sph"``.
-        quarter: ANCM on the quarter model (SPH always runs the full model).
+        models: any of ``"ancm"``, ``"sph"``, ``"ancm-ga"``.
+        quarter: the ANCM models on the quarter model (SPH always runs the full model).
         t_end_s, max_steps: short runs.
     """
     bad = [m for m in models if m not in MODELS]
@@ -246,7 +251,7 @@ def plan(
                     model,
                     str(path),
                     {**base, **point},
-                    quarter if model == "ancm" else None,
+                    quarter if model != "sph" else None,
                     t_end_s,
                     max_steps,
                 )
@@ -261,6 +266,7 @@ def plan(
 def run_spec(spec: RunSpec, out_dir: str | Path, comm: MPI.Comm, verbose: bool = True) -> str:
     """Run one spec on ``comm`` (collective); returns its status (``complete``, ``nan``, ...)."""
     from .ancm import RunInterrupted, run_ancm
+    from .geometry_aware import run_ancm_ga
     from .sph_coupled import run_sph
 
     out = Path(out_dir)
@@ -270,9 +276,9 @@ def run_spec(spec: RunSpec, out_dir: str | Path, comm: MPI.Comm, verbose: bool =
         (out / "summary.json").unlink(missing_ok=True)
         (out / "spec.json").write_text(json.dumps(spec.fingerprint(), indent=2) + "\n")
     comm.Barrier()
-    runner = run_ancm if spec.model == "ancm" else run_sph
+    runner = {"ancm": run_ancm, "sph": run_sph, "ancm-ga": run_ancm_ga}[spec.model]
     kwargs: dict[str, Any] = dict(t_end_s=spec.t_end_s, max_steps=spec.max_steps, verbose=verbose)
-    if spec.model == "ancm":
+    if spec.model != "sph":
         kwargs["quarter"] = spec.quarter
     try:
         return runner(case, out, comm, **kwargs)["status"]

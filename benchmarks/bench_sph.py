@@ -3,11 +3,11 @@
     mpirun -n 2 .venv/bin/python benchmarks/bench_sph.py [--dx 12,18,24] [--t-end 3e-3]
         [--models rigid,coupled] [--coupled-mesh paper|coarse]
 
-For each resolution dx = R0/n it prints particles, SPH steps, wall time, the raw peak contact
-force and its time, the 0.1 ms-averaged peak and its time, and the impulse against the momentum
-the droplet lost. The rigid wall runs on rank 0 (numba threads over every core); the coupled
-case runs the full model of the paper's mesh (``paper``) or a 8 x 8 x 3 mm block with 250 um
-elements (``coarse``).
+For each resolution dx = R0/n it prints, as soon as it is measured, particles, SPH steps, wall
+time, the raw peak contact force and its time, the 0.1 ms-averaged peak and its time (times since
+first contact), and the impulse against the momentum the droplet lost. The rigid wall runs on
+rank 0 (numba threads over every core); the coupled case runs the full model of the paper's
+mesh (``paper``) or a 8 x 8 x 3 mm block with 250 um elements (``coarse``).
 """
 
 from __future__ import annotations
@@ -37,6 +37,19 @@ COARSE = [
 ]
 
 
+def _first_contact_s(case, n: int) -> float:
+    """Simulated time at which the lowest particles reach the contact distance."""
+    from sph import DropletSolver, SPHParameters
+
+    d = case.droplet
+    params = SPHParameters.from_mapping({"dx_m": d["radius_m"] / n, "sound_speed_m_s": None})
+    s = DropletSolver.from_droplet(
+        d["radius_m"], d["speed_m_s"], d["density_kg_m3"], d["kinematic_viscosity_m2_s"], params
+    )
+    gap = -float(s.x_m[:, 2].max())
+    return (gap - s.contact_law.distance_m) / float(s.v_m_s[:, 2].max())
+
+
 def rigid(case, n: int, t_end: float) -> dict:
     from sph import run_rigid_wall
 
@@ -53,7 +66,9 @@ def rigid(case, n: int, t_end: float) -> dict:
     )
     wall = time.perf_counter() - t0
     peak_avg, t_avg = r.smoothed_peak(1e-4)
+    origin = _first_contact_s(case, n)
     return dict(
+        origin=origin,
         model="rigid",
         n=n,
         particles=r.n_particles,
@@ -78,6 +93,7 @@ def coupled(case_path, n: int, t_end: float, mesh: str, comm) -> dict:
     s = run_sph(case, out, comm, t_end_s=t_end, verbose=False)
     wall = time.perf_counter() - t0
     return dict(
+        origin=s["time_origin_s"],
         model=f"coupled ({mesh})",
         n=n,
         particles=s["sph_particles"],
@@ -102,31 +118,36 @@ def main() -> int:
     args = parser.parse_args()
     comm = MPI.COMM_WORLD
     case = load_case(args.case)
-    rows = []
+    d = case.droplet
+    f_emp = empirical_peak_force_N(d["density_kg_m3"], d["speed_m_s"], d["radius_m"])
+    say = print if comm.rank == 0 else (lambda *a, **k: None)
+    say(
+        f"case 1, to t = {args.t_end * 1e3:.2f} ms, {comm.size} rank(s); empirical peak "
+        f"3.36 rho U0^2 R0^2 = {f_emp:.4f} N"
+    )
+    say(
+        f"{'model':17s} {'dx':>6s} {'particles':>9s} {'steps':>6s} {'wall s':>7s} "
+        f"{'raw peak N':>10s} {'at ms':>6s} {'0.1ms-avg N':>11s} {'at ms':>6s} "
+        f"{'impulse/lost':>12s}",
+        flush=True,
+    )
+
+    def show(r: dict) -> None:  # each row as soon as it is measured
+        say(
+            f"{r['model']:17s} R0/{r['n']:<3d} {r['particles']:9,d} {r['steps']:6d} "
+            f"{r['wall_s']:7.0f} {r['peak_N']:10.4f} {(r['peak_t'] - r['origin']) * 1e3:6.3f} "
+            f"{r['avg_N']:11.4f} {(r['avg_t'] - r['origin']) * 1e3:6.3f} "
+            f"{r['impulse'] / r['lost']:12.4f}",
+            flush=True,
+        )
+
     for n in (int(v) for v in args.dx.split(",")):
         if "rigid" in args.models:
             row = rigid(case, n, args.t_end) if comm.rank == 0 else None
-            rows.append(comm.bcast(row, root=0))
+            show(comm.bcast(row, root=0))
         if "coupled" in args.models:
-            rows.append(coupled(args.case, n, args.t_end, args.coupled_mesh, comm))
+            show(coupled(args.case, n, args.t_end, args.coupled_mesh, comm))
     if comm.rank == 0:
-        d = case.droplet
-        f_emp = empirical_peak_force_N(d["density_kg_m3"], d["speed_m_s"], d["radius_m"])
-        print(
-            f"case 1, to t = {args.t_end * 1e3:.2f} ms, {comm.size} rank(s); empirical peak "
-            f"3.36 rho U0^2 R0^2 = {f_emp:.4f} N"
-        )
-        print(
-            f"{'model':17s} {'dx':>6s} {'particles':>9s} {'steps':>6s} {'wall s':>7s} "
-            f"{'raw peak N':>10s} {'at ms':>6s} {'0.1ms-avg N':>11s} {'at ms':>6s} "
-            f"{'impulse/lost':>12s}"
-        )
-        for r in rows:
-            print(
-                f"{r['model']:17s} R0/{r['n']:<3d} {r['particles']:9,d} {r['steps']:6d} "
-                f"{r['wall_s']:7.0f} {r['peak_N']:10.4f} {r['peak_t'] * 1e3:6.3f} "
-                f"{r['avg_N']:11.4f} {r['avg_t'] * 1e3:6.3f} {r['impulse'] / r['lost']:12.4f}"
-            )
         print("paper (ABAQUS SPH, 16 cores): 1,540 min for the coupled case 1")
     return 0
 

@@ -19,10 +19,11 @@ from mpi4py import MPI  # noqa: E402
 
 from ancm_fenicsx.ancm import RunInterrupted, run_ancm  # noqa: E402
 from ancm_fenicsx.config import CaseError, load_case  # noqa: E402
+from ancm_fenicsx.geometry_aware import run_ancm_ga  # noqa: E402
 from ancm_fenicsx.solver import TimeStepError  # noqa: E402
 from ancm_fenicsx.sph_coupled import run_sph  # noqa: E402
 
-MODELS = {"ancm": run_ancm, "sph": run_sph}
+MODELS = {"ancm": run_ancm, "sph": run_sph, "ancm-ga": run_ancm_ga}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,265 @@
+"""Geometry-aware ANCM (``--model ancm-ga``): the analytical load on the *deformed* surface.
+
+The paper's future work (its conclusion): the VDLOAD of plain ANCM pushes straight down at each
+face point's undeformed radius whatever the crater looks like. Here, every step, the load is
+evaluated on the current configuration x = X + u of the impact face (derivation, assumptions
+and limits in ``docs/geometry_aware.md``):
+
+1. **follower pressure** (``[geometry_aware] follower``): on the face's bilinear map x(xi, eta),
+   the nodal force of the pressure is
+
+       f_a = sum_q N_a(xi_q) p_q (x_,xi x x_,eta)_q w_q,
+
+   the pressure acting along the current normal (into the substrate) on the current area, at
+   the current radius r_q = sqrt(x_q^2 + y_q^2). For small strains this is t da = -P cof(F) N dA.
+   On a flat undeformed face it is exactly the plain ANCM load;
+2. **depth-aware arrival** (``arrival``): the pressure is taken at an effective penetration time
+   tau = t - w / U0. With ``"wetted-mean"`` (the default) w is the load-weighted mean depression
+   of the wetted face, w = sum_q p_q u_z,q A_q / sum_q p_q A_q (of the previous step): Wagner's
+   wetted radius for a compliant wall, a^2 = 3 R0 (U0 t - w), so that the whole load is that of
+   a droplet that has penetrated less and its force f(tau) < f(t). ``"local"`` takes w = u_z at
+   each point (the pressure of eq. (2) grows as tau falls inside the wetted area, so this is a
+   positive feedback: see ``docs/geometry_aware.md``); ``"none"`` keeps tau = t. tau = t where
+   u = 0;
+3. **momentum bound** (``momentum_bound``): the impulse the load delivers along z,
+   I_n = sum_k F_k dt (exactly the momentum the central-difference update receives), may not
+   exceed the droplet's momentum m U0; the step that would cross it is scaled to land on it and
+   the load ends there.
+
+Runs through :func:`ancm_fenicsx.ancm.run_ancm`'s coupler hook, with the same outputs as ANCM.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import dolfinx.fem
+import numba
+import numpy as np
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from . import compat
+from .config import Case, CaseError
+from .load import AnalyticalLoad
+from .solver import face_gauss_rule, impact_faces
+
+__all__ = ["GeometryAwareLoad", "droplet_momentum_kg_m_s", "run_ancm_ga"]
+
+
+def droplet_momentum_kg_m_s(case: Case) -> float:
+    """m U0 = rho_l (4/3) pi R0^3 U0 [kg m/s]."""
+    d = case.droplet
+    return d["density_kg_m3"] * 4.0 / 3.0 * math.pi * d["radius_m"] ** 3 * d["speed_m_s"]
+
+
+@numba.njit(cache=True)
+def _face_points(u, nodes, X, shape, d_xi, d_eta, follower, r_out, w_out, area_out):
+    # per face point: current radius, local depression u_z and the area vector (x_xi ^ x_eta);
+    # returns the number of points where the face has folded over (area_z <= 0)
+    nq = shape.shape[0]
+    folded = 0
+    for f in range(nodes.shape[0]):
+        for q in range(nq):
+            i = f * nq + q
+            x0 = x1 = x2 = 0.0
+            a0 = a1 = a2 = 0.0
+            b0 = b1 = b2 = 0.0
+            for a in range(4):
+                n = nodes[f, a]
+                px = X[f, a, 0] + u[3 * n]
+                py = X[f, a, 1] + u[3 * n + 1]
+                pz = u[3 * n + 2]
+                if not follower:
+                    px, py, pz = X[f, a, 0], X[f, a, 1], 0.0
+                x0 += shape[q, a] * px
+                x1 += shape[q, a] * py
+                x2 += shape[q, a] * u[3 * n + 2]
+                a0 += d_xi[q, a] * px
+                a1 += d_xi[q, a] * py
+                a2 += d_xi[q, a] * pz
+                b0 += d_eta[q, a] * px
+                b1 += d_eta[q, a] * py
+                b2 += d_eta[q, a] * pz
+            r_out[i] = math.sqrt(x0 * x0 + x1 * x1)
+            w_out[i] = x2
+            area_out[i, 0] = a1 * b2 - a2 * b1
+            area_out[i, 1] = a2 * b0 - a0 * b2
+            area_out[i, 2] = a0 * b1 - a1 * b0
+            if area_out[i, 2] <= 0.0:
+                folded += 1
+    return folded
+
+
+@numba.njit(cache=True)
+def _scatter_follower(nodes, shape, wq, pressure, area, depression, out):
+    # f_a += N_a p (x_xi ^ x_eta) w_q; returns the z-resultant added and its depression moment
+    nq = shape.shape[0]
+    fz = 0.0
+    fw = 0.0
+    for f in range(nodes.shape[0]):
+        for q in range(nq):
+            i = f * nq + q
+            pw = pressure[i] * wq[q]
+            for a in range(4):
+                n = nodes[f, a]
+                c = shape[q, a] * pw
+                for k in range(3):
+                    out[3 * n + k] += c * area[i, k]
+            fz += pw * area[i, 2]
+            fw += pw * area[i, 2] * depression[i]
+    return fz, fw
+
+
+class GeometryAwareLoad:
+    """The coupler of :func:`run_ancm_ga`: nodal forces of the load on the deformed face."""
+
+    def __init__(self, case: Case, solver, out: Path, say):
+        from .ancm import build_load
+
+        load = build_load(case)
+        if not isinstance(load, AnalyticalLoad):
+            raise CaseError(f"{case.source}: ancm-ga needs [load] model = 'analytical'")
+        opts = case["geometry_aware"]
+        self.comm = solver.comm
+        self.solver = solver
+        self.load = load
+        self.follower = bool(opts["follower"])
+        self.arrival = opts["arrival"]
+        self.bounded = bool(opts["momentum_bound"])
+        self.speed_m_s = case.droplet["speed_m_s"]
+        self.bound_N_s = droplet_momentum_kg_m_s(case)
+        self.mean_depression_m = 0.0  # of the previous step (wetted-mean arrival)
+        shape, d_xi, d_eta, wq = face_gauss_rule(case.load["quadrature_degree"])
+        self.shape, self.d_xi, self.d_eta, self.wq = shape, d_xi, d_eta, wq
+        self.nodes, xy = impact_faces(solver.V, solver.facet_tags)
+        self.X = np.ascontiguousarray(xy)
+        n_pts = self.nodes.shape[0] * wq.size
+        self.r = np.zeros(n_pts)
+        self.w = np.zeros(n_pts)
+        self.tau = np.zeros(n_pts)
+        self.area = np.zeros((n_pts, 3))
+        self.pressure = np.zeros(n_pts)
+        self.g_fn = dolfinx.fem.Function(solver.V)
+        self.g_vec = compat.petsc_vector(self.g_fn)
+        self.extra = self.g_fn.x.array[: solver.n_own]
+        self._fz = np.zeros(3)
+        self._fz_all = np.zeros(3)
+        self._failure: str | None = None
+        d, sub = case.droplet, case.substrate
+        mu = sub["youngs_modulus_Pa"] / (2.0 * (1.0 + sub["poisson_ratio"]))
+        self.pressure_ratio = d["density_kg_m3"] * d["speed_m_s"] ** 2 / mu
+        self.impulse_N_s = 0.0
+        self.exhausted = False
+        self.capped_at_s = math.nan
+        self._row: dict[str, float] = {}
+        say(
+            f"  geometry-aware load: follower = {self.follower}, arrival = {self.arrival!r}, "
+            f"momentum bound = {self.bounded} (m U0 = {self.bound_N_s:.4g} N s)"
+        )
+
+    # ------------------------------------------------------------------ run-loop hooks
+    def attributes(self) -> dict[str, Any]:
+        return {
+            "load_model": "geometry-aware ANCM (follower, depth-aware arrival, momentum bound)",
+            "droplet_momentum_N_s": self.bound_N_s,
+        }
+
+    @staticmethod
+    def series_units() -> dict[str, str]:
+        return {"load/impulse": "N s", "load/scale": "1"}
+
+    def contact_force(self, solver) -> np.ndarray:
+        """The nodal forces [N] of the load at t_n on the current face (owned dofs)."""
+        arr = self.g_fn.x.array
+        arr[:] = 0.0
+        scale = 0.0
+        if not self.exhausted:
+            t = solver.t_s
+            folded = _face_points(
+                solver.u_fn.x.array,
+                self.nodes,
+                self.X,
+                self.shape,
+                self.d_xi,
+                self.d_eta,
+                self.follower,
+                self.r,
+                self.w,
+                self.area,
+            )
+            tau = self.tau
+            if self.arrival == "local":
+                np.multiply(self.w, -1.0 / self.speed_m_s, out=tau)
+                tau += t
+            elif self.arrival == "wetted-mean":
+                tau[:] = t - self.mean_depression_m / self.speed_m_s
+            else:
+                tau[:] = t
+            self.load.pressure_pointwise_Pa(self.r, tau, self.pressure)
+            scale = 1.0
+            sums = self._fz
+            sums[0], sums[1] = _scatter_follower(
+                self.nodes, self.shape, self.wq, self.pressure, self.area, self.w, arr
+            )
+            sums[2] = folded
+            self.comm.Allreduce(sums, self._fz_all, op=MPI.SUM)  # the same on every rank
+            if self._fz_all[2] > 0 and self._failure is None:
+                self._failure = (
+                    f"the deformed impact face has folded over at {int(self._fz_all[2])} "
+                    "quadrature points: the follower load has driven the small-strain "
+                    "substrate unstable (the pressure is comparable to the shear modulus, "
+                    f"rho U0^2 / mu = {self.pressure_ratio:.2g}); try [geometry_aware] "
+                    "follower = false"
+                )
+            f_total = self._fz_all[0] * solver.symmetry_factor
+            if self._fz_all[0] > 0:
+                self.mean_depression_m = self._fz_all[1] / self._fz_all[0]
+            step_impulse = f_total * solver.dt_s
+            if self.bounded and f_total > 0 and self.impulse_N_s + step_impulse >= self.bound_N_s:
+                scale = (self.bound_N_s - self.impulse_N_s) / step_impulse
+                arr *= scale
+                step_impulse = self.bound_N_s - self.impulse_N_s
+                self.exhausted = True
+                self.capped_at_s = t
+            self.impulse_N_s += step_impulse
+        self.g_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
+        self._row = {"load/impulse": self.impulse_N_s, "load/scale": scale}
+        return self.extra
+
+    def record(self) -> dict[str, float]:
+        return self._row
+
+    def failure(self) -> str | None:
+        """Why the run must stop (the same on every rank), or None."""
+        return self._failure
+
+    def write_output(self, t_s: float) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+    def summary(self, history) -> dict[str, Any]:
+        return {
+            "droplet_momentum_N_s": self.bound_N_s,
+            "load_impulse_N_s": self.impulse_N_s,
+            "momentum_bound_reached_at_s": self.capped_at_s,
+            "momentum_bound_reached": bool(self.exhausted),
+            "geometry_aware": {
+                "follower": self.follower,
+                "arrival": self.arrival,
+                "momentum_bound": self.bounded,
+            },
+        }
+
+
+def run_ancm_ga(case: Case, out_dir, comm: MPI.Comm = MPI.COMM_WORLD, **kwargs) -> dict[str, Any]:
+    """Run a case with the geometry-aware ANCM load (same outputs as ANCM)."""
+    from .ancm import run_ancm
+
+    return run_ancm(
+        case, out_dir, comm, model_name="ancm-ga", coupler_factory=GeometryAwareLoad, **kwargs
+    )

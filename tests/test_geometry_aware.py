@@ -1,0 +1,129 @@
+"""Geometry-aware ANCM (--model ancm-ga): follower load, arrival time, momentum bound."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from ancm_fenicsx.ancm import build_load, build_solver, run_ancm
+from ancm_fenicsx.config import load_case
+from ancm_fenicsx.geometry_aware import GeometryAwareLoad, droplet_momentum_kg_m_s, run_ancm_ga
+from tests.conftest import REPO
+
+COARSE = [
+    "substrate.length_m=8e-3",
+    "substrate.width_m=8e-3",
+    "substrate.height_m=2e-3",
+    "substrate.h_top_m=375e-6",
+    "substrate.h_bottom_m=375e-6",
+]
+
+
+def _case(n: int = 1, extra=()):
+    return load_case(REPO / f"cases/case{n}.toml", COARSE + list(extra))
+
+
+def _plain_force(solver, load, t_s):
+    """The plain ANCM nodal load vector (owned dofs) at t_s."""
+    f = solver.f_fn.x.array
+    f[:] = 0.0
+    solver.face.add_forces(load, t_s, f)
+    solver.f_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
+    return solver.f_ext.copy()
+
+
+def _coupler(case, solver, t_s):
+    ga = GeometryAwareLoad(case, solver, None, lambda *a, **k: None)
+    solver.t_s = t_s
+    return ga
+
+
+@pytest.mark.parametrize("arrival", ["none", "local", "wetted-mean"])
+@pytest.mark.parametrize("t_s", [1e-4, 6e-4])
+def test_follower_load_on_the_undeformed_face_is_the_plain_load(comm, arrival, t_s):
+    case = _case(1, [f"geometry_aware.arrival={arrival!r}"])
+    load = build_load(case)
+    solver, _ = build_solver(case, comm, True, load)
+    plain = _plain_force(solver, load, t_s)
+    ga = _coupler(case, solver, t_s).contact_force(solver)
+    scale = comm.allreduce(float(np.abs(plain).max(initial=0.0)), op=MPI.MAX)
+    assert scale > 0
+    np.testing.assert_allclose(ga, plain, rtol=0, atol=1e-13 * scale)
+
+
+def test_a_rigid_vertical_shift_changes_nothing_a_dilation_keeps_the_resultant(comm):
+    case = _case(1, ["geometry_aware.arrival='none'", "geometry_aware.momentum_bound=false"])
+    load = build_load(case)
+    solver, _ = build_solver(case, comm, True, load)
+    t = 6e-4
+    plain = _plain_force(solver, load, t)
+    scale = comm.allreduce(float(np.abs(plain).max(initial=0.0)), op=MPI.MAX)
+    ga = _coupler(case, solver, t)
+    # u = (0, 0, c): neither the area vectors nor the radii change
+    u = solver.u_fn.x.array
+    u[2::3] = 50e-6
+    np.testing.assert_allclose(ga.contact_force(solver), plain, rtol=0, atol=1e-13 * scale)
+    # u = eps (x, y, 0): the face is a scaled copy; the z-resultant is the integral of p over the
+    # current face, i.e. unchanged up to the quadrature error of the discontinuous eq. (2)
+    # (the plain load matches eq. (4) to 0.2 % rms at this resolution: the tolerance is 1 %)
+    xyz = solver.V.tabulate_dof_coordinates()
+    u[:] = 0.0
+    eps = 0.05
+    u[0::3], u[1::3] = eps * xyz[:, 0], eps * xyz[:, 1]
+    f = ga.contact_force(solver)
+    fz = comm.allreduce(float(f[2::3].sum()), op=MPI.SUM)
+    fz0 = comm.allreduce(float(plain[2::3].sum()), op=MPI.SUM)
+    assert fz == pytest.approx(fz0, rel=1e-2)
+    # and it really is evaluated on the moved face: the radial load pattern is stretched
+    assert not np.allclose(f, plain, rtol=1e-3, atol=0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
+def test_impulse_never_exceeds_the_droplet_momentum(shared_tmp, comm, n):
+    case = _case(n)
+    out = shared_tmp / f"ga{n}"
+    s = run_ancm_ga(case, out, comm, quarter=True, t_end_s=1.6e-3, verbose=False)
+    bound = droplet_momentum_kg_m_s(case)
+    if comm.rank == 0:
+        with h5py.File(out / "history.h5", "r") as f:
+            t, force = f["time"][()], f["force/applied"][()]
+        dt = t[1] - t[0]
+        # the central-difference update receives exactly sum_n F_n dt
+        assert force.sum() * dt <= bound * (1.0 + 1e-12)
+        assert force.sum() * dt == pytest.approx(s["load_impulse_N_s"], rel=1e-12)
+    # eqs. (2)-(3) as written carry 1.70 m U0 by 1.39 ms: the bound must have acted
+    assert s["load_impulse_N_s"] == pytest.approx(bound, rel=1e-12)
+    assert 0.5e-3 < s["momentum_bound_reached_at_s"] < 1.39e-3
+
+
+@pytest.mark.parametrize("E", [1e7, 1e8])
+def test_on_a_stiff_substrate_it_matches_plain_ancm(shared_tmp, comm, E):
+    # Until the momentum bound acts (~0.9 ms) the corrections scale with the deformation: the
+    # arrival shift with w / (U0 t), about 0.4 % at 10 MPa and 0.1 ms (2 % at 1 MPa, which the
+    # README reports), the follower with the surface slopes. Compared over a 25 us moving
+    # average: a ring of face quadrature points entering the load's support one step earlier
+    # or later makes a one-step jump of several % in the raw force (the discontinuity at
+    # r_max), and the centre probe's mesh oscillation (README) amplifies such timing shifts.
+    from ancm_fenicsx.plots import moving_average
+
+    extra = [f"substrate.youngs_modulus_Pa={E}"]
+    kw = dict(quarter=True, t_end_s=6e-4, verbose=False)
+    run_ancm(_case(1, extra), shared_tmp / "plain", comm, **kw)
+    run_ancm_ga(_case(1, extra), shared_tmp / "ga", comm, **kw)
+    if comm.rank == 0:
+        h = {}
+        for name in ("plain", "ga"):
+            with h5py.File(shared_tmp / name / "history.h5", "r") as f:
+                h[name] = (f["time"][()], f["force/surface"][()], f["probes/uz"][()])
+        (t, f0, u0), (_, f1, u1) = h["plain"], h["ga"]
+
+        def avg(y):
+            return moving_average(t, y, 25e-6)
+
+        assert np.abs(avg(f1) - avg(f0)).max() <= 0.01 * np.abs(f0).max()
+        for j in range(u0.shape[1]):
+            assert np.abs(avg(u1[:, j]) - avg(u0[:, j])).max() <= 0.01 * np.abs(u0).max()
