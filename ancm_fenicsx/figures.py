@@ -44,6 +44,8 @@ __all__ = [
     "fig_limit",
     "fig_r1_by_case",
     "fig_sections",
+    "agreement_limit",
+    "errors_against",
     "limit_values",
     "table_rows",
     "write_table",
@@ -105,25 +107,29 @@ def _probe(h: dict, radius_m: float) -> np.ndarray:
     return h["probes/uz"][:, j]
 
 
+#: line style of each model in the multi-model figures (the paper: SPH solid, ANCM dashed)
+MODEL_STYLES = {"sph": "-", "ancm": "--", "ancm-ga": ":"}
+MODEL_ORDER = ("ancm", "ancm-ga", "sph")
+
+
 def fig_r1_by_case(
-    pairs: Sequence[tuple[RunResult | None, RunResult | None]],
+    groups: Sequence[dict[str, RunResult]],
     path: str | Path,
     radius_m: float = 1.0e-3,
     inset_ms: float = 0.4,
 ) -> Path:
-    """Fig. 12: u_z at ``radius_m`` for every case; SPH solid, ANCM dashed; inset of early t."""
+    """Fig. 12: u_z at ``radius_m`` for every case (one colour each) and model (SPH solid,
+    ANCM dashed, geometry-aware ANCM dotted), with an inset of the start of the impact."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.8, 4.4))
     inset = ax.inset_axes([0.58, 0.08, 0.38, 0.36])
-    for k, (ancm, sph) in enumerate(pairs):
+    for k, group in enumerate(groups):
         col = _CASE_COLORS[k % len(_CASE_COLORS)]
-        for r, ls in ((sph, "-"), (ancm, "--")):
-            if r is None:
-                continue
+        for model, r in group.items():
             h = r.history
             t, u = _time_ms(h), _probe(h, radius_m) * 1e6
-            lab = f"{r.model.upper()}: {_label(r)}"
-            ax.plot(t, u, ls, color=col, lw=1.3, label=lab)
+            ls = MODEL_STYLES.get(model, "-.")
+            ax.plot(t, u, ls, color=col, lw=1.3, label=f"{model.upper()}: {_label(r)}")
             m = t <= inset_ms
             inset.plot(t[m], u[m], ls, color=col, lw=1.0)
     for a in (ax, inset):
@@ -133,8 +139,12 @@ def fig_r1_by_case(
     inset.tick_params(labelsize=6)
     ax.set_xlabel("time since impact T [ms]")
     ax.set_ylabel(f"$u_z$ at r = {radius_m * 1e3:.1f} mm [µm]  (positive = depression)")
-    ax.set_title(f"Vertical displacement at r = {radius_m * 1e3:.1f} mm: SPH solid, ANCM dashed")
-    ax.legend(fontsize=6, loc="upper left", ncol=2)
+    ax.set_title(
+        f"Vertical displacement at r = {radius_m * 1e3:.1f} mm: SPH solid, ANCM dashed, "
+        "ANCM-GA dotted",
+        fontsize=9,
+    )
+    ax.legend(fontsize=5, loc="upper left", ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=150)
     plt.close(fig)
@@ -236,31 +246,58 @@ def fig_sections(
     return Path(path)
 
 
+def _peak_force(r: RunResult) -> tuple[float, float]:
+    """Peak force [N] and its time since contact [s]: ANCM surface force, SPH 0.1 ms average."""
+    s = r.summary
+    if r.model == "sph":
+        return s["peak_contact_force_0p1ms_avg_N"], s["peak_contact_force_0p1ms_avg_time_s"]
+    return s["peak_surface_force_N"], s["peak_surface_force_time_s"]
+
+
+def droplet_momentum_N_s(r: RunResult) -> float:
+    """m U0 of the run's droplet [N s]."""
+    a = r.history["attrs"]
+    mass = a["droplet.density_kg_m3"] * 4.0 / 3.0 * np.pi * a["droplet.radius_m"] ** 3
+    return float(mass * a["droplet.speed_m_s"])
+
+
+def errors_against(r: RunResult, ref: RunResult, radius_m: float = 1.0e-3) -> dict[str, float]:
+    """Relative peak-force error and relative L2 error of the ``radius_m`` displacement history
+    of run ``r`` against the reference run (SPH), on the reference's times since contact."""
+    f, _ = _peak_force(r)
+    f_ref, _ = _peak_force(ref)
+    h, g = r.history, ref.history
+    t_ref = g["time"] - ref.time_origin_s
+    keep = (t_ref >= 0.0) & (t_ref <= h["time"][-1] - r.time_origin_s)
+    u_ref = _probe(g, radius_m)[keep]
+    u = np.interp(t_ref[keep], h["time"] - r.time_origin_s, _probe(h, radius_m))
+    norm = float(np.sqrt(np.sum(u_ref**2)))
+    return {
+        "peak_force_error": (f - f_ref) / f_ref if f_ref else float("nan"),
+        "l2_error_r1": float(np.sqrt(np.sum((u - u_ref) ** 2))) / norm if norm else float("nan"),
+    }
+
+
 def table_rows(
-    pairs: Sequence[tuple[RunResult | None, RunResult | None]], radius_m: float = 1.0e-3
+    groups: Sequence[dict[str, RunResult]], radius_m: float = 1.0e-3
 ) -> list[dict[str, Any]]:
     """Per case and model: the peak force and its time (SPH: 0.1 ms average, and raw), the
-    impulse, and the largest depression / initial and largest elevation at ``radius_m``.
+    impulse (and over m U0), the largest depression / initial and largest elevation at
+    ``radius_m``, and for the ANCM models the errors against SPH (:func:`errors_against`).
     Times are since first contact."""
     rows = []
-    for ancm, sph in pairs:
-        for r in (ancm, sph):
-            if r is None:
-                continue
+    for group in groups:
+        sph = group.get("sph")
+        for model in sorted(group, key=lambda m: MODEL_ORDER.index(m)):
+            r = group[model]
             s, h, t0 = r.summary, r.history, r.time_origin_s
             t, u = h["time"], _probe(h, radius_m)
             dep, t_dep = max_depression(t, u)
             ele0, t_ele0 = initial_elevation(t, u)
             i_ele = int(np.argmin(u))
-            if r.model == "sph":
-                peak, t_peak = (
-                    s["peak_contact_force_0p1ms_avg_N"],
-                    s["peak_contact_force_0p1ms_avg_time_s"],
-                )
-                raw, impulse = s["peak_applied_force_N"], s["impulse_contact_N_s"]
-            else:
-                peak, t_peak = s["peak_surface_force_N"], s["peak_surface_force_time_s"]
-                raw, impulse = s["peak_applied_force_N"], s["impulse_surface_N_s"]
+            peak, t_peak = _peak_force(r)
+            impulse = s["impulse_contact_N_s"] if model == "sph" else s["impulse_applied_N_s"]
+            err = errors_against(r, sph, radius_m) if (sph is not None and r is not sph) else {}
             rows.append(
                 {
                     "case": r.spec.label,
@@ -268,18 +305,37 @@ def table_rows(
                     "model": r.model.upper(),
                     "peak_force_N": peak,
                     "peak_force_time_ms": (t_peak - t0) * 1e3,
-                    "peak_force_raw_N": raw,
+                    "peak_force_raw_N": s["peak_applied_force_N"],
                     "impulse_N_s": impulse,
+                    "impulse_per_mU0": impulse / droplet_momentum_N_s(r),
                     "max_depression_um": dep * 1e6,
                     "max_depression_time_ms": (t_dep - t0) * 1e3,
                     "initial_elevation_um": ele0 * 1e6,
                     "initial_elevation_time_ms": (t_ele0 - t0) * 1e3,
                     "max_elevation_um": max(-float(u[i_ele]), 0.0) * 1e6,
                     "max_elevation_time_ms": (float(t[i_ele]) - t0) * 1e3,
+                    "peak_force_error_vs_sph": err.get("peak_force_error", float("nan")),
+                    "l2_error_r1_vs_sph": err.get("l2_error_r1", float("nan")),
                     "complete": r.complete,
                 }
             )
     return rows
+
+
+def agreement_limit(rows: list[dict[str, Any]], model: str, tol: float = 0.10) -> float | None:
+    """The lowest sampled E [Pa] down to which ``model`` stays within ``tol`` of SPH in both
+    the peak force and the r = 1.0 mm L2 error (every stiffer case too), or None."""
+    mine = sorted(
+        (r for r in rows if r["model"] == model.upper() and np.isfinite(r["l2_error_r1_vs_sph"])),
+        key=lambda r: -r["E_Pa"],
+    )
+    limit = None
+    for r in mine:
+        if abs(r["peak_force_error_vs_sph"]) <= tol and r["l2_error_r1_vs_sph"] <= tol:
+            limit = r["E_Pa"]
+        else:
+            break
+    return limit
 
 
 _HEAD = {
@@ -290,12 +346,15 @@ _HEAD = {
     "peak_force_time_ms": ("at [ms]", "{:.3f}"),
     "peak_force_raw_N": ("raw peak [N]", "{:.4f}"),
     "impulse_N_s": ("impulse [N s]", "{:.3e}"),
+    "impulse_per_mU0": ("/ m U0", "{:.3f}"),
     "max_depression_um": ("max depr. r=1 [µm]", "{:.1f}"),
     "max_depression_time_ms": ("at [ms]", "{:.3f}"),
     "initial_elevation_um": ("init. elev. r=1 [µm]", "{:.1f}"),
     "initial_elevation_time_ms": ("at [ms]", "{:.3f}"),
     "max_elevation_um": ("max elev. r=1 [µm]", "{:.1f}"),
     "max_elevation_time_ms": ("at [ms]", "{:.3f}"),
+    "peak_force_error_vs_sph": ("peak F err. vs SPH", "{:+.1%}"),
+    "l2_error_r1_vs_sph": ("L2 err. r=1 vs SPH", "{:.1%}"),
     "complete": ("complete", "{}"),
 }
 
@@ -313,11 +372,17 @@ def write_table(rows: list[dict[str, Any]], out_dir: str | Path) -> tuple[Path, 
         "|" + "|".join("---" for _ in _HEAD) + "|",
     ]
     for row in rows:
-        lines.append("| " + " | ".join(fmt.format(row[k]) for k, (_, fmt) in _HEAD.items()) + " |")
+        cells = [
+            "-" if isinstance(row[k], float) and not np.isfinite(row[k]) else fmt.format(row[k])
+            for k, (_, fmt) in _HEAD.items()
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
     note = (
         "\nPeak force: ANCM surface force; SPH contact force averaged over 0.1 ms (raw peak "
         "beside it). Times since first contact. r = 1.0 mm probe: u_z > 0 is a depression; the "
-        "initial elevation is the largest elevation before the first depression.\n"
+        "initial elevation is the largest elevation before the first depression. Errors vs SPH: "
+        "(F_peak - F_peak,SPH) / F_peak,SPH and ||u - u_SPH||_2 / ||u_SPH||_2 of the r = 1.0 mm "
+        "history since contact.\n"
     )
     md_path.write_text("\n".join(lines) + "\n" + note)
     return csv_path, md_path
@@ -328,6 +393,7 @@ def fig_limit(
     values: dict[str, dict[str, Sequence[float]]],
     critical: dict[str, CriticalModulus | str],
     path: str | Path,
+    variant: str = "ancm",
 ) -> Path:
     """Each limit metric against E for both models, with the crossing (or why there is none).
 
@@ -344,7 +410,7 @@ def fig_limit(
     for ax, metric in zip(axes[0], metrics, strict=True):
         for model, style in (("sph", "o-"), ("ancm", "s--")):
             v = np.asarray(values[metric][model], float)[order] * 1e6
-            ax.plot(E, v, style, label=model.upper())
+            ax.plot(E, v, style, label=(variant if model == "ancm" else model).upper())
         ax.set_xscale("log")
         ax.axvline(PAPER_CRITICAL_E_PA, color="0.5", ls=":", label="paper: 10,000 Pa")
         c = critical[metric]

@@ -45,55 +45,65 @@ def make_figures(out: Path, groups: dict[str, dict[str, RunResult]], say) -> dic
     labels = [k for k in groups if done[k]]
     if not labels:
         return {}
-    first = done[labels[0]]
+    cases = [done[k] for k in labels]
+    first = cases[0]
     a1, s1 = first.get("ancm"), first.get("sph")
     written = []
     if a1 is not None:
         written.append(F.fig_force_case1(a1, s1, out / "fig04_force_case1.png"))
         written.append(F.fig_displacement(a1, s1, out / "fig06_displacement_case1.png"))
-        times = a1.case_output_times_s()
-        rows = [(f"{t * 1e6:.0f} µs", a1, s1, t) for t in times]
+        rows = [(f"{t * 1e6:.0f} µs", a1, s1, t) for t in a1.case_output_times_s()]
         if rows:
             written.append(F.fig_sections(rows, "von_mises", out / "fig05_von_mises_case1.png"))
-    for model, name, fig in (("sph", "SPH", "fig09"), ("ancm", "ANCM", "fig10")):
-        runs = [done[k][model] for k in labels if model in done[k]]
+    for model, fig in (("sph", "fig09"), ("ancm", "fig10"), ("ancm-ga", "fig10ga")):
+        runs = [g[model] for g in cases if model in g]
         if runs:
             path = out / f"{fig}_force_{model}.png"
-            written.append(F.fig_forces_by_case(runs, path, f"{name}: contact force, all cases"))
-    pairs = [(done[k].get("ancm"), done[k].get("sph")) for k in labels]
-    written.append(F.fig_r1_by_case(pairs, out / "fig12_displacement_r1mm.png"))
+            title = f"{model.upper()}: contact force, all cases"
+            written.append(F.fig_forces_by_case(runs, path, title))
+    written.append(F.fig_r1_by_case(cases, out / "fig12_displacement_r1mm.png"))
     rows = []
-    for k, (a, s) in zip(labels, pairs, strict=True):
-        r = a or s
-        times = r.case_output_times_s()
-        if times:
+    for k, g in zip(labels, cases, strict=True):
+        a, s = g.get("ancm"), g.get("sph")
+        times = (a or s or next(iter(g.values()))).case_output_times_s()
+        if times and (a or s):
             rows.append((f"{k}, {times[-1] * 1e6:.0f} µs", a, s, times[-1]))
     if rows:
         written.append(F.fig_sections(rows, "u_z", out / "fig11_displacement_sections.png"))
-    table = F.table_rows(pairs)
+    table = F.table_rows(cases)
     written += list(F.write_table(table, out))
-    both = [(a, s) for a, s in pairs if a is not None and s is not None]
     critical: dict = {}
-    if len(both) >= 2:
+    for variant in ("ancm", "ancm-ga"):
+        both = [(g[variant], g["sph"]) for g in cases if variant in g and "sph" in g]
+        if len(both) < 2:
+            continue
         E, values = F.limit_values(both)
-        found = {}
+        found, result = {}, {}
         for metric, v in values.items():
             try:
                 found[metric] = critical_modulus(E, v["ancm"], v["sph"], metric)
-                say(f"  {found[metric]}")
-                critical[metric] = {
+                say(f"  {variant.upper()}: {found[metric]}")
+                result[metric] = {
                     "E_crit_Pa": found[metric].E_crit_Pa,
                     "bracket_Pa": found[metric].bracket_Pa,
                     "crossings_Pa": found[metric].crossings_Pa,
                 }
             except NoCrossingError as err:
                 found[metric] = str(err)
-                say(f"  {metric}: {err}")
-                critical[metric] = {"E_crit_Pa": None, "message": str(err)}
-            critical[metric].update(E_Pa=E, ancm_m=v["ancm"], sph_m=v["sph"])
-        written.append(F.fig_limit(E, values, found, out / "limit.png"))
-    else:
-        say("  the limit needs both models at two moduli or more: not computed")
+                say(f"  {variant.upper()}, {metric}: {err}")
+                result[metric] = {"E_crit_Pa": None, "message": str(err)}
+            result[metric].update(E_Pa=E, model_m=v["ancm"], sph_m=v["sph"])
+        limit = F.agreement_limit(table, variant)
+        result["within_10_percent_of_sph_down_to_E_Pa"] = limit
+        say(
+            f"  {variant.upper()} stays within 10 % of SPH (peak force and r = 1 mm L2) "
+            + (f"down to E = {limit:,.0f} Pa" if limit else "at no modulus sampled")
+        )
+        suffix = "" if variant == "ancm" else "_ancm-ga"
+        written.append(F.fig_limit(E, values, found, out / f"limit{suffix}.png", variant))
+        critical[variant] = result
+    if not critical:
+        say("  the limit needs an ANCM model and SPH at two moduli or more: not computed")
     (out / "critical.json").write_text(json.dumps(critical, indent=2) + "\n")
     for p in written:
         say(f"  wrote {p}")
@@ -104,12 +114,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="results/parametric", help="the study's folder")
     parser.add_argument("--cases", nargs="+", default=CASES, help="case files (default 1-5)")
-    parser.add_argument("--models", default="ancm,sph", help="comma-separated: ancm,sph")
+    parser.add_argument(
+        "--models", default="ancm,sph,ancm-ga", help="comma-separated: ancm, sph, ancm-ga"
+    )
     parser.add_argument(
         "--ancm-model",
         default="quarter",
         choices=("quarter", "full"),
-        help="ANCM on the quarter model (symmetric, 4x cheaper; default) or the full one",
+        help="the ANCM models on the quarter model (symmetric, 4x cheaper; default) or full",
     )
     parser.add_argument("--ranks-per-run", type=int, default=None, metavar="N")
     parser.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")

@@ -37,9 +37,11 @@ FIGURES = [
     "fig06_displacement_case1.png",
     "fig09_force_sph.png",
     "fig10_force_ancm.png",
+    "fig10ga_force_ancm-ga.png",
     "fig11_displacement_sections.png",
     "fig12_displacement_r1mm.png",
     "limit.png",
+    "limit_ancm-ga.png",
     "table.md",
     "table.csv",
     "critical.json",
@@ -136,12 +138,13 @@ def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     table = (out / "table.md").read_text()
     for label in ("case1", "case5"):
-        for model in ("ANCM", "SPH"):
+        for model in ("ANCM", "SPH", "ANCM-GA"):
             assert f"| {label} |" in table and f"| {model} |" in table
     crit = json.loads((out / "critical.json").read_text())
-    assert set(crit) == {"initial_elevation", "max_depression"}
+    assert set(crit) == {"ancm", "ancm-ga"}
+    assert {"initial_elevation", "max_depression"} <= set(crit["ancm"])
     first = _mtimes(out)
-    assert len(first) == 4
+    assert len(first) == 6
 
     # a second call computes nothing
     comm.Barrier()
