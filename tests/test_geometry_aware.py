@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import json
+
 import h5py
 import numpy as np
 import pytest
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from ancm_fenicsx.ancm import build_load, build_solver, run_ancm
+from ancm_fenicsx.ancm import RunInterrupted, build_load, build_solver, run_ancm
 from ancm_fenicsx.config import load_case
 from ancm_fenicsx.geometry_aware import GeometryAwareLoad, droplet_momentum_kg_m_s, run_ancm_ga
 from tests.conftest import REPO
@@ -82,11 +84,20 @@ def test_a_rigid_vertical_shift_changes_nothing_a_dilation_keeps_the_resultant(c
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("follower", [True, False])
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
-def test_impulse_never_exceeds_the_droplet_momentum(shared_tmp, comm, n):
-    case = _case(n)
-    out = shared_tmp / f"ga{n}"
-    s = run_ancm_ga(case, out, comm, quarter=True, t_end_s=1.6e-3, verbose=False)
+def test_impulse_never_exceeds_the_droplet_momentum(shared_tmp, comm, n, follower):
+    case = _case(n, [f"geometry_aware.follower={str(follower).lower()}"])
+    out = shared_tmp / f"ga{n}-{follower}"
+    try:
+        s = run_ancm_ga(case, out, comm, quarter=True, t_end_s=1.6e-3, verbose=False)
+    except RunInterrupted:
+        # the follower load folds the softest substrates (docs/geometry_aware.md): the run
+        # stops with a reason; the bound must hold over what it did compute
+        assert follower and n >= 4
+        s = json.loads((out / "summary.json").read_text()) if comm.rank == 0 else None
+        s = comm.bcast(s, root=0)
+        assert s["status"] == "unstable" and "folded" in s["message"]
     bound = droplet_momentum_kg_m_s(case)
     if comm.rank == 0:
         with h5py.File(out / "history.h5", "r") as f:
@@ -94,10 +105,12 @@ def test_impulse_never_exceeds_the_droplet_momentum(shared_tmp, comm, n):
         dt = t[1] - t[0]
         # the central-difference update receives exactly sum_n F_n dt
         assert force.sum() * dt <= bound * (1.0 + 1e-12)
-        assert force.sum() * dt == pytest.approx(s["load_impulse_N_s"], rel=1e-12)
-    # eqs. (2)-(3) as written carry 1.70 m U0 by 1.39 ms: the bound must have acted
-    assert s["load_impulse_N_s"] == pytest.approx(bound, rel=1e-12)
-    assert 0.5e-3 < s["momentum_bound_reached_at_s"] < 1.39e-3
+        if s["complete"]:
+            assert force.sum() * dt == pytest.approx(s["load_impulse_N_s"], rel=1e-12)
+    if s["complete"]:
+        # eqs. (2)-(3) as written carry 1.70 m U0 by 1.39 ms: the bound must have acted
+        assert s["load_impulse_N_s"] == pytest.approx(bound, rel=1e-12)
+        assert 0.5e-3 < s["momentum_bound_reached_at_s"] < 1.39e-3
 
 
 @pytest.mark.parametrize("E", [1e7, 1e8])
