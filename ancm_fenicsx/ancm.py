@@ -275,7 +275,10 @@ def run_ancm(
                 if coupler is not None:
                     coupler.write_output(solver.t_s)
             extra = coupler.contact_force(solver) if coupler is not None else None
-            diag = solver.step(extra_force=extra, stop=flag.raised)
+            # a coupler's failure may be known to one rank only: it stops every rank through
+            # the step's own reduction, and that rank (rank 0 for SPH) reports why
+            failure = coupler.failure() if hasattr(coupler, "failure") else None
+            diag = solver.step(extra_force=extra, stop=flag.raised or failure is not None)
             if rank0:
                 history.append(
                     time=diag.time_s,
@@ -317,14 +320,16 @@ def run_ancm(
                     f"{case.substrate['height_m']:.3g} m"
                 )
                 break
-            failure = coupler.failure() if hasattr(coupler, "failure") else None
-            if failure:
-                status = "unstable"
-                message = f"at step {n} (t = {diag.time_s:.4g} s): {failure}"
-                break
             if diag.stop_requested:
-                status = "interrupted"
-                message = f"stopped by a signal at step {n} (t = {diag.time_s:.4g} s)"
+                if failure is not None:
+                    status = "unstable"
+                    message = f"at step {n} (t = {diag.time_s:.4g} s): {failure}"
+                else:
+                    status = "interrupted"
+                    message = (
+                        f"stopped by a signal at step {n} (t = {diag.time_s:.4g} s), or by "
+                        "another rank's coupling failure (that rank reports it)"
+                    )
                 break
             if rank0 and n % flush_every == 0 and n > 0:
                 history.flush()

@@ -58,6 +58,7 @@ class SPHCoupler:
         self._send = np.zeros((self.own.size, 6))
         self._force_local = np.zeros((self.own.size, 3))
         self.extra = np.zeros(solver.n_own)
+        self._failure: str | None = None
         if self.rank0:
             _unbind_from_one_core()
             xy = np.concatenate(xy)
@@ -97,6 +98,7 @@ class SPHCoupler:
             )
             self.coupling = SurfaceCoupling(self.droplet, quads)
             self.p0 = float(self.droplet.momentum_kg_m_s()[2])
+            self.ke0 = float(self.droplet.kinetic_energy_J())
             say(
                 f"  SPH droplet: {self.droplet.n_particles:,} particles, dx = "
                 f"{self.droplet.dx_m * 1e6:.1f} um, c0 = {self.droplet.c0_m_s:.4g} m/s "
@@ -153,9 +155,18 @@ class SPHCoupler:
             self._force_rows[:] = force[ids]
             p = float(self.droplet.momentum_kg_m_s()[2])
             self._impulse_z += float(step.nodal_impulse_N_s[:, 2].sum())
+            ke = float(self.droplet.kinetic_energy_J())
+            # energy cannot grow: droplet kinetic + substrate (last step) <= 1.25 x the impact's
+            e_sub = solver.diag.kinetic_J + solver.diag.strain_J
+            if not (ke + e_sub <= 1.25 * self.ke0) and self._failure is None:
+                self._failure = (
+                    f"the coupled system gained energy: droplet kinetic {ke:.3g} J + substrate "
+                    f"{e_sub:.3g} J > 1.25 x the impact's {self.ke0:.3g} J. The penalty contact "
+                    f"is unstable at this FE step ({dt:.3g} s): set a smaller [run] dt_s"
+                )
             self._row = {
                 "droplet/momentum_z": p,
-                "droplet/kinetic_energy": float(self.droplet.kinetic_energy_J()),
+                "droplet/kinetic_energy": ke,
                 "droplet/max_penetration": float(step.max_penetration_m),
                 "droplet/momentum_balance": (self.p0 - p) - self._impulse_z,
                 "droplet/substeps": float(step.n_substeps),
@@ -169,6 +180,10 @@ class SPHCoupler:
 
     def record(self) -> dict[str, float]:
         return self._row
+
+    def failure(self) -> str | None:
+        """Why the run must stop, known on rank 0 (see :func:`ancm_fenicsx.ancm.run_ancm`)."""
+        return self._failure
 
     def write_output(self, t_s: float) -> None:
         """Particle positions, velocities and pressures at a field output time (rank 0)."""
