@@ -110,3 +110,29 @@ def test_one_and_two_ranks_agree(shared_tmp, comm):
         scale = np.abs(a[key]).max()
         assert scale > 0
         np.testing.assert_allclose(b[key], a[key], rtol=0, atol=1e-9 * scale)
+
+
+def test_energy_gain_stops_every_rank_with_the_reason(shared_tmp, comm, monkeypatch):
+    # an unstable contact shows as energy the coupled system cannot have: the droplet's kinetic
+    # energy is made to jump after 0.1 ms; rank 0 sees it, every rank stops at the same step
+    import json
+
+    from ancm_fenicsx.ancm import RunInterrupted
+    from sph.solver import DropletSolver
+
+    real = DropletSolver.kinetic_energy_J
+
+    def fake(self):
+        return real(self) * (3.0 if self.time_s > 1e-4 else 1.0)
+
+    monkeypatch.setattr(DropletSolver, "kinetic_energy_J", fake)
+    out = shared_tmp / "unstable"
+    case = load_case(REPO / "cases/case1.toml", COARSE)
+    with pytest.raises(RunInterrupted):
+        run_sph(case, out, comm, t_end_s=3e-4, verbose=False)
+    if comm.rank == 0:
+        s = json.loads((out / "summary.json").read_text())
+        assert s["status"] == "unstable" and "gained energy" in s["message"]
+        assert 0.9e-4 < s["end_time_s"] < 1.3e-4  # the step whose droplet passed 0.1 ms
+        with h5py.File(out / "history.h5", "r") as f:
+            assert not f.attrs["complete"] and f.attrs["status"] == "unstable"
