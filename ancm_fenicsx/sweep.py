@@ -9,9 +9,10 @@
 Every rank calls :func:`sweep`. Each run writes its usual folder (``history.h5``,
 ``summary.json``, ``fields.xdmf``, ``section.h5``) under ``out/<label>-<model>/`` plus
 ``spec.json``: the model, the run options and every case parameter. A run counts as finished
-when its ``summary.json`` says complete and its ``spec.json`` equals what the sweep would run
-now; finished runs are not recomputed (unless ``recompute=True``), anything else (absent,
-interrupted, diverged, or run with other parameters) is run again.
+when its ``summary.json`` says complete, or that it stopped for a reason its inputs determine
+(a NaN, a blow-up, an unstable coupling: a rerun would repeat it), and its ``spec.json`` equals
+what the sweep would run now. Finished runs are not recomputed (unless ``recompute=True``);
+anything else (absent, interrupted, or run with other parameters) is run again.
 
 With ``ranks_per_run = k`` below the communicator's size ``n`` (``n % k == 0``), the ranks split
 into ``n / k`` groups that run independent cases at once, each group its share of the runs in
@@ -185,13 +186,24 @@ class RunResult:
             ]
 
 
-def _is_finished(path: Path, fingerprint: dict[str, Any]) -> bool:
+#: statuses of runs that ended early for a reason their inputs determine: rerunning them gives
+#: the same failure, so they count as done (``recompute=True`` forces a rerun)
+DETERMINISTIC_FAILURES = ("nan", "blow-up", "unstable")
+
+
+def _finished_status(path: Path, fingerprint: dict[str, Any]) -> str | None:
+    """The status of a finished run with this fingerprint, or None if it must be (re)run."""
     try:
         summary = json.loads((path / "summary.json").read_text())
         spec = json.loads((path / "spec.json").read_text())
     except (OSError, ValueError):
-        return False
-    return bool(summary.get("complete")) and spec == json.loads(json.dumps(fingerprint))
+        return None
+    if spec != json.loads(json.dumps(fingerprint)):
+        return None
+    status = summary.get("status", "")
+    if summary.get("complete") or status in DETERMINISTIC_FAILURES:
+        return "complete" if summary.get("complete") else status
+    return None
 
 
 def _label_value(value: Any) -> str:
@@ -361,12 +373,13 @@ def sweep(
         for i in _schedule(specs, n_groups)[color]:
             spec = specs[i]
             path = out / spec.name
-            done = _is_finished(path, spec.fingerprint()) if sub.rank == 0 else None
+            done = _finished_status(path, spec.fingerprint()) if sub.rank == 0 else None
             done = sub.bcast(done, root=0)
             if done and not recompute:
                 if sub.rank == 0 and verbose:
-                    print(f"[sweep] {spec.name}: finished earlier, not recomputed", flush=True)
-                statuses[i] = "complete"
+                    how = "" if done == "complete" else f" ({done}, which a rerun would repeat)"
+                    print(f"[sweep] {spec.name}: finished earlier{how}, not recomputed", flush=True)
+                statuses[i] = done
                 continue
             if sub.rank == 0 and verbose:
                 print(f"[sweep] {spec.name}: running", flush=True)

@@ -167,6 +167,18 @@ def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp
     }
     assert json.loads((out / "case5-sph" / "summary.json").read_text())["complete"]
 
+    # a run that diverged would diverge again: it counts as done, and the study says so
+    comm.Barrier()
+    if comm.rank == 0:
+        p = out / "case1-ancm-ga" / "summary.json"
+        s = json.loads(p.read_text())
+        s.update(complete=False, status="unstable")
+        p.write_text(json.dumps(s))
+    comm.Barrier()
+    before = _mtimes(out)
+    assert _study(out) == 3  # some run did not complete
+    assert _mtimes(out) == before
+
 
 def test_changed_parameters_are_recomputed(shared_tmp, comm):
     out = shared_tmp / "changed"
