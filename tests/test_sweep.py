@@ -126,6 +126,17 @@ def _study(out, *extra):
     return study_main(argv + list(extra))
 
 
+def _mark(comm, run_dir, status):
+    """Make a finished run look as if it had ended with ``status`` (rank 0 writes)."""
+    comm.Barrier()
+    if comm.rank == 0:
+        p = run_dir / "summary.json"
+        s = json.loads(p.read_text())
+        s.update(complete=False, status=status)
+        p.write_text(json.dumps(s))
+    comm.Barrier()
+
+
 def _mtimes(out):
     return {p.parent.name: p.stat().st_mtime_ns for p in sorted(out.glob("*/summary.json"))}
 
@@ -152,13 +163,7 @@ def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp
     assert _mtimes(out) == first
 
     # a run left incomplete (what an interruption writes) is redone, and only that one
-    comm.Barrier()
-    if comm.rank == 0:
-        p = out / "case5-sph" / "summary.json"
-        s = json.loads(p.read_text())
-        s.update(complete=False, status="interrupted")
-        p.write_text(json.dumps(s))
-    comm.Barrier()
+    _mark(comm, out / "case5-sph", "interrupted")
     assert _study(out) == 0
     again = _mtimes(out)
     assert again["case5-sph"] != first["case5-sph"]
@@ -168,13 +173,7 @@ def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp
     assert json.loads((out / "case5-sph" / "summary.json").read_text())["complete"]
 
     # a run that diverged would diverge again: it counts as done, and the study says so
-    comm.Barrier()
-    if comm.rank == 0:
-        p = out / "case1-ancm-ga" / "summary.json"
-        s = json.loads(p.read_text())
-        s.update(complete=False, status="unstable")
-        p.write_text(json.dumps(s))
-    comm.Barrier()
+    _mark(comm, out / "case1-ancm-ga", "unstable")
     before = _mtimes(out)
     assert _study(out) == 3  # some run did not complete
     assert _mtimes(out) == before
