@@ -176,7 +176,7 @@ def fig_sections(
 
     ``quantity`` is ``"von_mises"`` (Pa) or ``"u_z"`` (m). Panels show the deformed y-z plane
     (displacements to scale); SPH left, ANCM right, the same colour limits in a row, and the
-    SPH particles of the lattice layer nearest x = 0 drawn over both.
+    SPH particles of a slab |x| <= 0.75 dx drawn over both.
     """
     if quantity not in ("von_mises", "u_z"):
         raise ValueError("quantity is 'von_mises' or 'u_z'")
@@ -214,8 +214,7 @@ def fig_sections(
         if drops:
             d = drops[_nearest([g["time_s"] - sph.time_origin_s for g in drops], t_s)]
             dx = float(sph.summary.get("sph_dx_m") or 0.0) or 1e-4
-            xa = np.abs(d["x_m"][:, 0])
-            m = xa <= xa.min() + 0.5 * dx  # the particle layer nearest the plane x = 0
+            m = np.abs(d["x_m"][:, 0]) <= 0.75 * dx  # a slab 1.5 dx thick about x = 0
             y_p, h_p = d["x_m"][m, 1] * 1e3, -d["x_m"][m, 2] * 1e3
             top = max(top, float(h_p.max()) + 0.1)
             for p in panels:
