@@ -79,8 +79,10 @@ def test_a_rigid_vertical_shift_changes_nothing_a_dilation_keeps_the_resultant(c
     fz = comm.allreduce(float(f[2::3].sum()), op=MPI.SUM)
     fz0 = comm.allreduce(float(plain[2::3].sum()), op=MPI.SUM)
     assert fz == pytest.approx(fz0, rel=1e-2)
-    # and it really is evaluated on the moved face: the radial load pattern is stretched
-    assert not np.allclose(f, plain, rtol=1e-3, atol=0)
+    # and it really is evaluated on the moved face: the radial load pattern is stretched (on
+    # some rank: a rank may own no loaded face)
+    differs = not np.allclose(f, plain, rtol=1e-3, atol=0)
+    assert comm.allreduce(differs, op=MPI.LOR)
 
 
 @pytest.mark.slow
