@@ -311,7 +311,8 @@ def run_ancm(
                     "likely cause: an unstable time step"
                 )
                 break
-            u_peak = float(np.abs(solver.probe_uz).max(initial=0.0))  # the same on every rank
+            uz = solver.probe_uz  # reduced in the step: the same on every rank
+            u_peak = max(float(uz.max()), -float(uz.min())) if uz.size else 0.0
             if u_peak > case.substrate["height_m"]:
                 status = "blow-up"
                 message = (

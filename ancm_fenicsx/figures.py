@@ -26,7 +26,13 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .limit import CriticalModulus, initial_elevation, max_depression, probe_metric
+from .limit import (
+    CriticalModulus,
+    initial_elevation,
+    max_depression,
+    probe_metric,
+    probe_series,
+)
 from .plots import (
     EXPERIMENT_PEAK_TIME_S,
     _pyplot,
@@ -103,8 +109,7 @@ def fig_forces_by_case(results: Sequence[RunResult], path: str | Path, title: st
 
 
 def _probe(h: dict, radius_m: float) -> np.ndarray:
-    j = int(np.argmin(np.abs(h["probes/radius"] - radius_m)))
-    return h["probes/uz"][:, j]
+    return probe_series(h, radius_m)
 
 
 #: line style of each model in the multi-model figures (the paper: SPH solid, ANCM dashed)

@@ -69,14 +69,14 @@ def _face_points(u, nodes, X, shape, d_xi, d_eta, follower, r_out, w_out, area_o
             b0 = b1 = b2 = 0.0
             for a in range(4):
                 n = nodes[f, a]
-                px = X[f, a, 0] + u[3 * n]
-                py = X[f, a, 1] + u[3 * n + 1]
-                pz = u[3 * n + 2]
-                if not follower:
-                    px, py, pz = X[f, a, 0], X[f, a, 1], 0.0
+                px, py, pz = X[f, a, 0], X[f, a, 1], 0.0  # the reference face
+                if follower:  # the current face
+                    px += u[3 * n]
+                    py += u[3 * n + 1]
+                    pz = u[3 * n + 2]
                 x0 += shape[q, a] * px
                 x1 += shape[q, a] * py
-                x2 += shape[q, a] * u[3 * n + 2]
+                x2 += shape[q, a] * u[3 * n + 2]  # the depression, for the arrival time
                 a0 += d_xi[q, a] * px
                 a1 += d_xi[q, a] * py
                 a2 += d_xi[q, a] * pz

@@ -30,6 +30,7 @@ __all__ = [
     "initial_elevation",
     "max_depression",
     "probe_metric",
+    "probe_series",
 ]
 
 
@@ -60,15 +61,20 @@ def max_depression(t_s: np.ndarray, uz_m: np.ndarray) -> tuple[float, float]:
 METRICS = {"initial_elevation": initial_elevation, "max_depression": max_depression}
 
 
-def probe_metric(history: dict, metric: str, radius_m: float = 1.0e-3) -> tuple[float, float]:
-    """A metric of the probe at ``radius_m`` of a run's history (see :mod:`ancm_fenicsx.plots`)."""
-    if metric not in METRICS:
-        raise ValueError(f"unknown metric {metric!r}: choose from {sorted(METRICS)}")
+def probe_series(history: dict, radius_m: float) -> np.ndarray:
+    """u_z(t) [m] of the probe at ``radius_m`` in a run's history (ValueError if none is)."""
     radii = np.asarray(history["probes/radius"])
     j = int(np.argmin(np.abs(radii - radius_m)))
     if abs(radii[j] - radius_m) > 1e-9:
         raise ValueError(f"no probe at r = {radius_m} m (probes: {radii.tolist()})")
-    return METRICS[metric](history["time"], history["probes/uz"][:, j])
+    return history["probes/uz"][:, j]
+
+
+def probe_metric(history: dict, metric: str, radius_m: float = 1.0e-3) -> tuple[float, float]:
+    """A metric of the probe at ``radius_m`` of a run's history (see :mod:`ancm_fenicsx.plots`)."""
+    if metric not in METRICS:
+        raise ValueError(f"unknown metric {metric!r}: choose from {sorted(METRICS)}")
+    return METRICS[metric](history["time"], probe_series(history, radius_m))
 
 
 @dataclass(frozen=True)

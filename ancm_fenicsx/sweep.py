@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Sequence
@@ -399,8 +398,3 @@ def sweep(
         if strict:
             raise SweepError(f"runs did not complete: {', '.join(failed)}")
     return results
-
-
-def modulus_label(E_Pa: float) -> str:
-    """``E = 47,400 Pa`` for figures and tables."""
-    return f"E = {E_Pa:,.0f} Pa" if math.isfinite(E_Pa) else "E = ?"

@@ -16,8 +16,7 @@ from sph.eos import (
 @pytest.mark.parametrize("p", [-2.0e4, 0.0, 1.0, 3.26e3, 6.5e4, 1.0e6])
 def test_tait_round_trip(c0, p):
     rho0 = 815.546
-    if p <= -tait_b(rho0, c0):
-        pytest.skip("pressure below the Tait cut-off -B")
+    assert p > -tait_b(rho0, c0)  # every pressure parametrized is above the Tait cut-off -B
     rho = tait_density(p, rho0, c0)
     # p -> rho -> p: the relative error is a few ulps of B times the condition number
     # gamma (rho/rho0)^gamma / ((rho/rho0)^gamma - 1); absolute tolerance 1e-9 B.
