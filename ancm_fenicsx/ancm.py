@@ -88,6 +88,7 @@ def build_solver(case: Case, comm: MPI.Comm, quarter: bool, load: PressureLoad |
         load_quadrature_degree=case.load["quadrature_degree"],
         probe_points_m=probes,
         bulk_viscosity=case.run["bulk_viscosity"],
+        operator=case.run["operator"],
     )
     return solver, info
 

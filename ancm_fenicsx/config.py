@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
+    "OPERATORS",
     "SCHEMA",
     "Case",
     "CaseError",
@@ -67,6 +68,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, str]]] = {
         "quarter": (bool, False, "quarter model on the symmetry planes x = 0, y = 0"),
         "progress_interval_s": (float, 10.0, "wall-clock seconds between progress lines"),
         "bulk_viscosity": (float, 0.0, "linear bulk-viscosity coefficient b1 (0 = none)"),
+        "operator": (str, "structured", "K u by 'structured' element kernels or 'assembled'"),
     },
     "geometry_aware": {
         "follower": (bool, True, "pressure along the deformed face's normal, on its area"),
@@ -82,6 +84,8 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, str]]] = {
 _BOUNDARIES = ("absorbing", "fixed")
 _LOAD_MODELS = ("analytical", "table")
 _ARRIVALS = ("wetted-mean", "local", "none")
+#: ``[run] operator`` values (see :mod:`ancm_fenicsx.operator`), the default first.
+OPERATORS = ("structured", "assembled")
 
 
 class CaseError(ValueError):
@@ -285,6 +289,8 @@ def _check_physics(case: Case) -> None:
         fail("run", "bulk_viscosity", "must lie in [0, 1)")
     if not r["progress_interval_s"] > 0:
         fail("run", "progress_interval_s", "must be positive")
+    if r["operator"] not in OPERATORS:
+        fail("run", "operator", f"must be one of {OPERATORS}")
     if case["geometry_aware"]["arrival"] not in _ARRIVALS:
         fail("geometry_aware", "arrival", f"must be one of {_ARRIVALS}")
     if case.sph["dx_m"] < 0 or case.sph["sound_speed_m_s"] < 0:

@@ -60,6 +60,7 @@ from petsc4py import PETSc
 
 from . import compat
 from .load import PressureLoad
+from .operator import OPERATORS, make_operator
 from .substrate import ElasticMaterial
 
 __all__ = [
@@ -276,6 +277,9 @@ class ExplicitSolver:
         load_quadrature_degree: quadrature degree of the face traction.
         probe_points_m: (n, 3) points where u_z is recorded every step.
         bulk_viscosity: linear bulk-viscosity coefficient b1 (0 = none; ABAQUS uses 0.06).
+        operator: how K u is computed: ``"structured"`` (element by element with one matrix per
+            distinct cell shape; needs parallelepiped cells) or ``"assembled"`` (a PETSc
+            matrix); both give the same K u to round-off (:mod:`ancm_fenicsx.operator`).
     """
 
     def __init__(
@@ -292,7 +296,10 @@ class ExplicitSolver:
         load_quadrature_degree: int = 4,
         probe_points_m: np.ndarray | None = None,
         bulk_viscosity: float = 0.0,
+        operator: str = "structured",
     ):
+        if operator not in OPERATORS:
+            raise ValueError(f"operator must be one of {OPERATORS}, got {operator!r}")
         for name, value in (
             ("boundary_sides", boundary_sides),
             ("boundary_bottom", boundary_bottom),
@@ -313,21 +320,12 @@ class ExplicitSolver:
         mat = material
         mu, kappa, rho = mat.shear_modulus_Pa, mat.bulk_modulus_Pa, mat.density_kg_m3
 
-        # ---- forms: stiffness (selective reduced integration), lumped mass, dashpots
-        u, w = ufl.TrialFunction(V), ufl.TestFunction(V)
+        # ---- stiffness (selective reduced integration; assembled or structured, see
+        # ancm_fenicsx.operator), lumped mass, dashpots
+        w = ufl.TestFunction(V)
         dx_full = ufl.dx(metadata={"quadrature_degree": 2})
-        dx_vol = ufl.dx(
-            metadata={"quadrature_degree": 1 if volumetric_integration == "reduced" else 2}
-        )
-
-        def dev_eps(q):
-            e = ufl.sym(ufl.grad(q))
-            return e - ufl.tr(e) / 3.0 * ufl.Identity(3)
-
-        a = 2.0 * mu * ufl.inner(dev_eps(u), dev_eps(w)) * dx_full
-        a += kappa * ufl.div(u) * ufl.div(w) * dx_vol
-        self.K = dolfinx.fem.petsc.assemble_matrix(dolfinx.fem.form(a))
-        self.K.assemble()
+        self.u_fn = dolfinx.fem.Function(V, name="displacement")
+        self.op = make_operator(operator, self.u_fn, mu, kappa, volumetric_integration)
         ones = dolfinx.fem.Constant(mesh, PETSc.ScalarType((1.0, 1.0, 1.0)))
         self.m = self._assemble_diag(rho * ufl.inner(ones, w) * dx_full)
         absorbing = [SIDE] if boundary_sides == "absorbing" else []
@@ -386,11 +384,9 @@ class ExplicitSolver:
         self.f_ext = self.f_fn.x.array[: self.n_own]
 
         # ---- state and work arrays (allocated once)
-        self.u_fn = dolfinx.fem.Function(V, name="displacement")
         self.u_vec = compat.petsc_vector(self.u_fn)
         self.u = self.u_fn.x.array[: self.n_own]
-        self.Ku_vec = self.K.createVecLeft()
-        self.Ku = self.Ku_vec.array
+        self.Ku = self.op.apply()  # the operator's output buffer, rewritten by every apply
         self.v_old = np.zeros(self.n_own)
         self.v_new = np.zeros(self.n_own)
         self._tmp = np.zeros(self.n_own)
@@ -443,7 +439,8 @@ class ExplicitSolver:
         lam, lam_old, iterations = 0.0, -1.0, 0
         while iterations < max_iterations:
             iterations += 1
-            self.K.mult(self.u_vec, self.Ku_vec)
+            self.u_fn.x.scatter_forward()
+            self.op.apply()
             num = comm.allreduce(float(self.u @ self.Ku), MPI.SUM)
             den = comm.allreduce(float(self.u @ (self.m * self.u)), MPI.SUM)
             lam = num / den
@@ -455,8 +452,7 @@ class ExplicitSolver:
                 break
             lam_old = lam
         x[:] = 0.0
-        ai, _, av = self.K.getValuesCSR()
-        row_abs = np.add.reduceat(np.abs(av), ai[:-1]) if av.size else np.zeros(0)
+        row_abs = self.op.row_abs_sum_bound()
         bound = comm.allreduce(float(np.max(row_abs / self.m * self.free, initial=0.0)), MPI.MAX)
         h = self.h_min_m
         return StableStep(
@@ -550,7 +546,7 @@ class ExplicitSolver:
         if extra_force is not None:
             f += extra_force
         # internal force, bulk-viscous force (lagged velocity) and the velocity update
-        self.K.mult(self.u_vec, self.Ku_vec)
+        self.op.apply()  # into self.Ku
         tmp, v_old, v_new = self._tmp, self.v_old, self.v_new
         fbv = self.f_bv
         if self.bulk_viscosity > 0:

@@ -117,6 +117,19 @@ def build_substrate_mesh(
     mesh, _, facet_tags = gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=3)
     if comm.rank == 0:
         gmsh.finalize()
+    # gmsh's transfinite interpolation leaves ~1e-13 relative noise on the node coordinates
+    # (-2.5000000000005e-4 for -2.5e-4): snap every node to its grid line, so that all cells of a
+    # layer are the same box (the structured operator relies on it) to the last bit
+    geo = mesh.geometry.x
+    for axis, lines in enumerate(
+        (
+            x0 + (x1 - x0) * np.arange(nx + 1) / nx,
+            y0 + (y1 - y0) * np.arange(ny + 1) / ny,
+            np.concatenate([[0.0], np.cumsum(dz)[:-1], [height_m]]),
+        )
+    ):
+        nearest = np.abs(geo[:, axis, None] - lines[None, :]).argmin(axis=1)
+        geo[:, axis] = lines[nearest]
     n_cells = mesh.topology.index_map(3).size_global
     info = MeshInfo(
         n_cells_global=n_cells,

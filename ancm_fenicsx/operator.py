@@ -1,0 +1,390 @@
+"""The internal-force operator u -> K u of the explicit step, assembled or structured.
+
+Two implementations of one interface (:class:`StiffnessOperator`), chosen per run by
+``[run] operator``:
+
+``"assembled"``
+    The reference path: dolfinx assembles K as a PETSc AIJ matrix from the UFL form and every
+    step is a CSR matrix-vector product. On the paper's full mesh (1.27 M dofs) K holds
+    1.0e8 non-zeros, and one product reads about 1.2 GB (8 B value + 4 B column index each).
+
+``"structured"``
+    Element by element, with one element matrix per *distinct* cell shape. The substrate is a
+    tensor-product grid of parallelepipeds (uniform in x and y, graded in z, optionally graded
+    in x and y), so the trilinear map of every cell is affine, its element matrix depends only on
+    its Jacobian, and there are only as many distinct matrices as distinct (h_x, h_y, h_z)
+    triples: one per z-layer on the paper's mesh. A step then reads the displacement, the
+    cells' 8 node indices and a 1-byte/4-byte shape index per cell, and adds 24 entries per
+    cell into the force; the 24 x 24 matrices (4.6 kB each) stay in cache. See
+    ``docs/operator.md`` for the design and its memory traffic.
+
+Both give the same K u to round-off (the element matrices integrate the same form with the same
+Gauss rules as the UFL form does; a test checks max |K_s u - K_a u| / max |K_a u| < 1e-12 on
+1 and 2 ranks, full and quarter). Boundary conditions do not enter K in either path: the
+constrained dofs are masked in the velocity update, and the dashpots are a separate diagonal.
+"""
+
+from __future__ import annotations
+
+import dolfinx.fem
+import dolfinx.fem.petsc
+import numba
+import numpy as np
+import ufl
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from . import compat
+from .config import OPERATORS
+
+__all__ = [
+    "OPERATORS",
+    "AssembledOperator",
+    "StiffnessOperator",
+    "StructuredOperator",
+    "hexahedron_stiffness",
+    "make_operator",
+]
+
+
+class StiffnessOperator:
+    """u -> K u for the selective-reduced-integration elasticity form on Q1 hexahedra.
+
+    Attributes:
+        name: ``"assembled"`` or ``"structured"``.
+        out_fn: the Function that receives K u (owned entries complete after :meth:`apply`).
+    """
+
+    name: str
+
+    def apply(self) -> np.ndarray:
+        """K u for the bound displacement Function u (its ghosts current); the owned part [N].
+
+        The returned array is the operator's own buffer, overwritten by the next call.
+        """
+        raise NotImplementedError
+
+    def row_abs_sum_bound(self) -> np.ndarray:
+        """An upper bound of sum_j |K_ij| for every owned row i (for Gershgorin's theorem)."""
+        raise NotImplementedError
+
+    def traffic_bytes(self) -> float:
+        """Estimated bytes one :meth:`apply` moves on this rank (memory-bound model)."""
+        raise NotImplementedError
+
+    def stored_bytes(self) -> float:
+        """Bytes this rank keeps for the operator."""
+        raise NotImplementedError
+
+
+def _elasticity_form(V, mu: float, kappa: float, volumetric_integration: str):
+    u, w = ufl.TrialFunction(V), ufl.TestFunction(V)
+    dx_full = ufl.dx(metadata={"quadrature_degree": 2})
+    dx_vol = ufl.dx(metadata={"quadrature_degree": 1 if volumetric_integration == "reduced" else 2})
+
+    def dev_eps(q):
+        e = ufl.sym(ufl.grad(q))
+        return e - ufl.tr(e) / 3.0 * ufl.Identity(3)
+
+    a = 2.0 * mu * ufl.inner(dev_eps(u), dev_eps(w)) * dx_full
+    return a + kappa * ufl.div(u) * ufl.div(w) * dx_vol
+
+
+class AssembledOperator(StiffnessOperator):
+    """K as a dolfinx-assembled PETSc matrix; :meth:`apply` is ``K.mult``."""
+
+    name = "assembled"
+
+    def __init__(self, u_fn, mu: float, kappa: float, volumetric_integration: str = "reduced"):
+        V = u_fn.function_space
+        self.u_vec = compat.petsc_vector(u_fn)
+        self.K = dolfinx.fem.petsc.assemble_matrix(
+            dolfinx.fem.form(_elasticity_form(V, mu, kappa, volumetric_integration))
+        )
+        self.K.assemble()
+        self.out_vec = self.K.createVecLeft()
+        self._out = self.out_vec.array
+
+    def apply(self) -> np.ndarray:
+        self.K.mult(self.u_vec, self.out_vec)
+        return self._out
+
+    def row_abs_sum_bound(self) -> np.ndarray:
+        ai, _, av = self.K.getValuesCSR()
+        return np.add.reduceat(np.abs(av), ai[:-1]) if av.size else np.zeros(0)
+
+    def nonzeros(self) -> float:
+        return float(self.K.getInfo(PETSc.Mat.InfoType.LOCAL)["nz_used"])
+
+    def traffic_bytes(self) -> float:
+        """CSR: 8 B value + 4 B column index per non-zero, a 4 B row pointer, x and y once."""
+        rows = self._out.size
+        return 12.0 * self.nonzeros() + 4.0 * rows + 16.0 * rows
+
+    def stored_bytes(self) -> float:
+        return 12.0 * self.nonzeros() + 4.0 * self._out.size
+
+
+def _gauss_01(n: int) -> tuple[np.ndarray, np.ndarray]:
+    x, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (x + 1.0), 0.5 * w
+
+
+def hexahedron_stiffness(
+    jacobian: np.ndarray, mu: float, kappa: float, volumetric_integration: str = "reduced"
+) -> np.ndarray:
+    """The 24 x 24 element matrix of a parallelepiped with constant Jacobian ``jacobian``.
+
+    The form is that of :class:`AssembledOperator`: 2 mu dev(eps(u)) : dev(eps(w)) with
+    2 x 2 x 2 Gauss points plus kappa div(u) div(w) with the centre point (``"reduced"``) or
+    2 x 2 x 2 points (``"full"``). With g_k the physical gradient of the trilinear shape
+    function of vertex k and A = (k, c), B = (l, d) local dofs (index 3 k + c),
+
+        K_dev[A, B] = 2 mu (1/2 (delta_cd g_k . g_l + g_kd g_lc) - g_kc g_ld / 3),
+        K_vol[A, B] = kappa g_kc g_ld,
+
+    summed over the points with weight w_q |det J|. Vertex k sits at the reference position
+    (k & 1, (k >> 1) & 1, (k >> 2) & 1), the dolfinx/basix order.
+
+    Args:
+        jacobian: dx_i / dxi_j of the map from [0, 1]^3 (3 x 3) [m].
+    """
+    k = np.arange(8)
+    ref = np.stack([k & 1, (k >> 1) & 1, (k >> 2) & 1], axis=1).astype(float)
+    inv = np.linalg.inv(jacobian)
+    det = abs(float(np.linalg.det(jacobian)))
+    eye = np.eye(3)
+
+    def contributions(n_points: int):
+        xg, wg = _gauss_01(n_points)
+        for a in range(n_points):
+            for b in range(n_points):
+                for c in range(n_points):
+                    xi = np.array([xg[a], xg[b], xg[c]])
+                    factors = ref * xi + (1.0 - ref) * (1.0 - xi)  # (8, 3)
+                    d_ref = np.empty((8, 3))
+                    for j in range(3):
+                        others = np.prod(np.delete(factors, j, axis=1), axis=1)
+                        d_ref[:, j] = (2.0 * ref[:, j] - 1.0) * others
+                    yield d_ref @ inv, wg[a] * wg[b] * wg[c] * det
+
+    ke = np.zeros((8, 3, 8, 3))
+    for g, weight in contributions(2):
+        gg = g @ g.T  # g_k . g_l
+        dev = 0.5 * (np.einsum("kl,cd->kcld", gg, eye) + np.einsum("kd,lc->kcld", g, g))
+        dev -= np.einsum("kc,ld->kcld", g, g) / 3.0
+        ke += 2.0 * mu * weight * dev
+    for g, weight in contributions(1 if volumetric_integration == "reduced" else 2):
+        ke += kappa * weight * np.einsum("kc,ld->kcld", g, g)
+    return ke.reshape(24, 24)
+
+
+class StructuredOperator(StiffnessOperator):
+    """K u element by element, with one 24 x 24 matrix per distinct cell Jacobian.
+
+    Every rank applies the element matrices of the cells it owns to the local (owned + ghost)
+    displacement and sends the ghost rows' sums to their owners (one reverse scatter), as
+    assembly does; the owned rows are then those of the assembled K u.
+
+    Raises:
+        ValueError: a cell is not a parallelepiped (its trilinear map is not affine), so its
+            element matrix is not constant; use ``operator = "assembled"``.
+    """
+
+    name = "structured"
+
+    def __init__(self, u_fn, mu: float, kappa: float, volumetric_integration: str = "reduced"):
+        V = u_fn.function_space
+        self.u_local = u_fn.x.array
+        mesh = V.mesh
+        comm = mesh.comm
+        n_cells = mesh.topology.index_map(3).size_local
+        dofmap = V.dofmap
+        cell_nodes = np.array([dofmap.cell_dofs(c) for c in range(n_cells)], dtype=np.int64)
+        cell_nodes = cell_nodes.reshape(n_cells, 8)
+        x = V.tabulate_dof_coordinates()[cell_nodes]  # (n_cells, 8, 3)
+        jac = np.stack([x[:, 1] - x[:, 0], x[:, 2] - x[:, 0], x[:, 4] - x[:, 0]], axis=2)
+        k = np.arange(8)
+        ref = np.stack([k & 1, (k >> 1) & 1, (k >> 2) & 1], axis=1).astype(float)
+        affine = x[:, :1, :] + np.einsum("eij,kj->eki", jac, ref)
+        size = float(np.abs(jac).max(initial=0.0))
+        size = comm.allreduce(size, MPI.MAX)
+        bad = int(np.count_nonzero(np.abs(affine - x).max(axis=(1, 2), initial=0.0) > 1e-9 * size))
+        if comm.allreduce(bad, MPI.SUM):
+            raise ValueError(
+                "operator = 'structured' needs a mesh of parallelepiped cells (an affine trilinear "
+                f"map); {comm.allreduce(bad, MPI.SUM)} cells are not: use operator = 'assembled'"
+            )
+        # distinct Jacobians, identified to 1e-10 of the largest cell edge
+        keys = np.round(jac.reshape(n_cells, 9) / (1e-10 * size)).astype(np.int64)
+        if n_cells:
+            unique, first, types = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+        else:
+            unique, first, types = np.zeros((0, 9)), np.zeros(0, int), np.zeros(0, int)
+        self.n_types = len(unique)
+        self.kmat = np.ascontiguousarray(
+            np.array(
+                [hexahedron_stiffness(jac[i], mu, kappa, volumetric_integration) for i in first]
+            ).reshape(-1, 24, 24)
+        )
+        # visit the cells layer by layer (by shape) and, within one, by their first node: the
+        # gathered displacements then come from a few cache-resident node rows
+        types = np.asarray(types, dtype=np.int32).ravel()
+        visit = np.lexsort((cell_nodes.min(axis=1), types)) if n_cells else np.zeros(0, int)
+        self.types = np.ascontiguousarray(types[visit])
+        self.dofs3 = np.ascontiguousarray(3 * cell_nodes[visit], dtype=np.int32)
+        self.out_fn = dolfinx.fem.Function(V)
+        self.out_vec = compat.petsc_vector(self.out_fn)
+        self._n_own = dofmap.index_map.size_local * 3
+        self._out = self.out_fn.x.array[: self._n_own]
+        self._scratch = np.zeros(24)
+
+    def apply(self) -> np.ndarray:
+        out = self.out_fn.x.array
+        out[:] = 0.0
+        _element_matvec(self.u_local, self.dofs3, self.types, self.kmat, self._scratch, out)
+        self.out_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
+        return self._out
+
+    def row_abs_sum_bound(self) -> np.ndarray:
+        """sum_e sum_j |K^e_ij| >= sum_j |K_ij| (the triangle inequality over the elements)."""
+        out = self.out_fn.x.array
+        out[:] = 0.0
+        _element_abs_rowsum(self.dofs3, self.types, np.abs(self.kmat), out)
+        self.out_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
+        return self._out.copy()
+
+    def traffic_bytes(self) -> float:
+        """Per cell: 8 x 4 B node indices + 4 B shape index, 24 reads of u and 24
+        read-modify-writes of K u through the cache (counted once per dof: u read, out
+        zeroed, read and written), plus the reverse scatter's ghost rows."""
+        n_cells = self.types.size
+        n_local = self.out_fn.x.array.size
+        return 36.0 * n_cells + 8.0 * n_local * 4 + 8.0 * 24 * 24 * self.n_types
+
+    def stored_bytes(self) -> float:
+        return 36.0 * self.types.size + 8.0 * 24 * 24 * self.n_types
+
+
+@numba.njit(cache=True)
+def _element_matvec(u, dofs3, types, kmat, ue, out):  # pragma: no cover - numba
+    """out += sum_e A_e^T K_(type e) A_e u: gather 24 values, a 24 x 24 product, scatter.
+
+    The product runs as 24 column updates f += K[:, j] u_j (K symmetric: row j of the stored
+    matrix is column j) into 24 scalar accumulators, which the compiler keeps in registers: no
+    store inside the product and no sum reordered. Written out by hand because numba has no
+    fixed-size register arrays; it is 2 to 3 times faster than the same loop into a scratch
+    array (see docs/operator.md).
+    """
+    for e in range(dofs3.shape[0]):
+        t = types[e]
+        d0 = dofs3[e, 0]
+        ue[0] = u[d0]
+        ue[1] = u[d0 + 1]
+        ue[2] = u[d0 + 2]
+        d1 = dofs3[e, 1]
+        ue[3] = u[d1]
+        ue[4] = u[d1 + 1]
+        ue[5] = u[d1 + 2]
+        d2 = dofs3[e, 2]
+        ue[6] = u[d2]
+        ue[7] = u[d2 + 1]
+        ue[8] = u[d2 + 2]
+        d3 = dofs3[e, 3]
+        ue[9] = u[d3]
+        ue[10] = u[d3 + 1]
+        ue[11] = u[d3 + 2]
+        d4 = dofs3[e, 4]
+        ue[12] = u[d4]
+        ue[13] = u[d4 + 1]
+        ue[14] = u[d4 + 2]
+        d5 = dofs3[e, 5]
+        ue[15] = u[d5]
+        ue[16] = u[d5 + 1]
+        ue[17] = u[d5 + 2]
+        d6 = dofs3[e, 6]
+        ue[18] = u[d6]
+        ue[19] = u[d6 + 1]
+        ue[20] = u[d6 + 2]
+        d7 = dofs3[e, 7]
+        ue[21] = u[d7]
+        ue[22] = u[d7 + 1]
+        ue[23] = u[d7 + 2]
+        f0 = f1 = f2 = f3 = f4 = f5 = f6 = f7 = 0.0
+        f8 = f9 = f10 = f11 = f12 = f13 = f14 = f15 = 0.0
+        f16 = f17 = f18 = f19 = f20 = f21 = f22 = f23 = 0.0
+        for j in range(24):
+            uj = ue[j]
+            k = kmat[t, j]
+            f0 += k[0] * uj
+            f1 += k[1] * uj
+            f2 += k[2] * uj
+            f3 += k[3] * uj
+            f4 += k[4] * uj
+            f5 += k[5] * uj
+            f6 += k[6] * uj
+            f7 += k[7] * uj
+            f8 += k[8] * uj
+            f9 += k[9] * uj
+            f10 += k[10] * uj
+            f11 += k[11] * uj
+            f12 += k[12] * uj
+            f13 += k[13] * uj
+            f14 += k[14] * uj
+            f15 += k[15] * uj
+            f16 += k[16] * uj
+            f17 += k[17] * uj
+            f18 += k[18] * uj
+            f19 += k[19] * uj
+            f20 += k[20] * uj
+            f21 += k[21] * uj
+            f22 += k[22] * uj
+            f23 += k[23] * uj
+        out[d0] += f0
+        out[d0 + 1] += f1
+        out[d0 + 2] += f2
+        out[d1] += f3
+        out[d1 + 1] += f4
+        out[d1 + 2] += f5
+        out[d2] += f6
+        out[d2 + 1] += f7
+        out[d2 + 2] += f8
+        out[d3] += f9
+        out[d3 + 1] += f10
+        out[d3 + 2] += f11
+        out[d4] += f12
+        out[d4 + 1] += f13
+        out[d4 + 2] += f14
+        out[d5] += f15
+        out[d5 + 1] += f16
+        out[d5 + 2] += f17
+        out[d6] += f18
+        out[d6 + 1] += f19
+        out[d6 + 2] += f20
+        out[d7] += f21
+        out[d7 + 1] += f22
+        out[d7 + 2] += f23
+
+
+@numba.njit(cache=True)
+def _element_abs_rowsum(dofs3, types, kabs, out):  # pragma: no cover - numba
+    for e in range(dofs3.shape[0]):
+        t = types[e]
+        for a in range(8):
+            b = dofs3[e, a]
+            for c in range(3):
+                s = 0.0
+                for j in range(24):
+                    s += kabs[t, 3 * a + c, j]
+                out[b + c] += s
+
+
+def make_operator(
+    name: str, u_fn, mu: float, kappa: float, volumetric_integration: str = "reduced"
+) -> StiffnessOperator:
+    """The operator called ``name`` (one of :data:`OPERATORS`), bound to displacement ``u_fn``."""
+    if name == "assembled":
+        return AssembledOperator(u_fn, mu, kappa, volumetric_integration)
+    if name == "structured":
+        return StructuredOperator(u_fn, mu, kappa, volumetric_integration)
+    raise ValueError(f"operator must be one of {', '.join(map(repr, OPERATORS))}, got {name!r}")
