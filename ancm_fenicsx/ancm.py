@@ -63,17 +63,48 @@ def build_load(case: Case, t_end_s: float | None = None) -> PressureLoad:
             f"{case.source}: the load reaches r = {reach:.4g} m by t = {t_end:.4g} s, beyond "
             f"the substrate's half-width {half:.4g} m: enlarge the substrate or end the load"
         )
+    start = s["grading_start_m"]
+    if reach > start:
+        raise CaseError(
+            f"{case.source}: [substrate] grading_start_m = {start!r}: the load reaches "
+            f"r = {reach:.4g} m by t = {t_end:.4g} s, where the in-plane elements would already "
+            "be coarser than h_top_m: start the grading beyond the wetted radius"
+        )
+    probes = max(case.run["probe_radii_m"], default=0.0)
+    if probes > start:
+        raise CaseError(
+            f"{case.source}: [substrate] grading_start_m = {start!r}: a probe sits at "
+            f"r = {probes:.4g} m, in the graded region"
+        )
     return load
 
 
-def build_solver(case: Case, comm: MPI.Comm, quarter: bool, load: PressureLoad | None):
-    """Mesh and solver for a case (collective)."""
+def build_solver(
+    case: Case, comm: MPI.Comm, quarter: bool, load: PressureLoad | None, mesh_data=None
+):
+    """Mesh and solver for a case (collective).
+
+    Args:
+        mesh_data: ``(mesh, facet_tags, info)`` of this case's substrate to reuse (e.g. to time
+            two operators on one mesh); built with gmsh when None.
+    """
     from meshes.substrate import build_substrate_mesh
 
     s = case.substrate
-    mesh, facet_tags, info = build_substrate_mesh(
-        comm, s["length_m"], s["width_m"], s["height_m"], s["h_top_m"], s["h_bottom_m"], quarter
-    )
+    if mesh_data is None:
+        mesh_data = build_substrate_mesh(
+            comm,
+            s["length_m"],
+            s["width_m"],
+            s["height_m"],
+            s["h_top_m"],
+            s["h_bottom_m"],
+            quarter,
+            grading_start_m=s["grading_start_m"],
+            grading_ratio=s["grading_ratio"],
+            h_side_m=s["h_side_m"],
+        )
+    mesh, facet_tags, info = mesh_data
     material = ElasticMaterial(s["youngs_modulus_Pa"], s["poisson_ratio"], s["density_kg_m3"])
     radii = np.asarray(case.run["probe_radii_m"], dtype=float)
     probes = np.column_stack([radii, np.zeros_like(radii), np.zeros_like(radii)])

@@ -51,6 +51,9 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, str]]] = {
         "h_bottom_m": (float, _REQUIRED, "largest element height at the bottom [m]"),
         "boundary": (str, "absorbing", "sides and bottom: 'absorbing' or 'fixed'"),
         "boundary_bottom": (str, "", "override for the bottom: 'absorbing' or 'fixed'"),
+        "grading_start_m": (float, math.inf, "in-plane grading beyond |x|, |y| > this [m]"),
+        "grading_ratio": (float, 1.2, "growth of the in-plane element size per element"),
+        "h_side_m": (float, 0.0, "largest graded in-plane element size [m] (0 = no cap)"),
     },
     "load": {
         "model": (str, "analytical", "'analytical' (eqs. 2-3) or 'table'"),
@@ -244,6 +247,12 @@ def _check_physics(case: Case) -> None:
     for key in ("density_kg_m3", "length_m", "width_m", "height_m", "h_top_m", "h_bottom_m"):
         if not s[key] > 0:
             fail("substrate", key, "must be positive")
+    if not s["grading_start_m"] > 0:
+        fail("substrate", "grading_start_m", "must be positive (inf for a uniform mesh)")
+    if not 1.0 < s["grading_ratio"] <= 2.0:
+        fail("substrate", "grading_ratio", "must lie in (1, 2]")
+    if s["h_side_m"] != 0 and not s["h_side_m"] >= s["h_top_m"]:
+        fail("substrate", "h_side_m", "must be 0 (no cap) or at least h_top_m")
     if s["boundary"] not in _BOUNDARIES:
         fail("substrate", "boundary", f"must be one of {_BOUNDARIES}")
     if s["boundary_bottom"] not in ("",) + _BOUNDARIES:

@@ -42,6 +42,7 @@ __all__ = [
     "AssembledOperator",
     "StiffnessOperator",
     "StructuredOperator",
+    "centre_gradients",
     "hexahedron_stiffness",
     "make_operator",
 ]
@@ -68,8 +69,9 @@ class StiffnessOperator:
         """An upper bound of sum_j |K_ij| for every owned row i (for Gershgorin's theorem)."""
         raise NotImplementedError
 
-    def traffic_bytes(self) -> float:
-        """Estimated bytes one :meth:`apply` moves on this rank (memory-bound model)."""
+    def traffic_bytes(self, bulk_viscosity: bool = False) -> float:
+        """Estimated bytes one application moves on this rank (memory-bound model), with the
+        bulk-viscous force of the same step if ``bulk_viscosity``."""
         raise NotImplementedError
 
     def stored_bytes(self) -> float:
@@ -104,6 +106,7 @@ class AssembledOperator(StiffnessOperator):
         self.K.assemble()
         self.out_vec = self.K.createVecLeft()
         self._out = self.out_vec.array
+        self._n_cells = V.mesh.topology.index_map(3).size_local
 
     def apply(self) -> np.ndarray:
         self.K.mult(self.u_vec, self.out_vec)
@@ -116,10 +119,16 @@ class AssembledOperator(StiffnessOperator):
     def nonzeros(self) -> float:
         return float(self.K.getInfo(PETSc.Mat.InfoType.LOCAL)["nz_used"])
 
-    def traffic_bytes(self) -> float:
-        """CSR: 8 B value + 4 B column index per non-zero, a 4 B row pointer, x and y once."""
+    def traffic_bytes(self, bulk_viscosity: bool = False) -> float:
+        """CSR: 8 B value + 4 B column index per non-zero, a 4 B row pointer, x and y once.
+        The separate bulk-viscosity kernel reads per cell 8 x 8 B node indices, 24 x 8 B
+        gradients and a coefficient, and gathers v and scatters its force (v read, f_bv zeroed,
+        read and written, once per dof)."""
         rows = self._out.size
-        return 12.0 * self.nonzeros() + 4.0 * rows + 16.0 * rows
+        traffic = 12.0 * self.nonzeros() + 4.0 * rows + 16.0 * rows
+        if bulk_viscosity:
+            traffic += self._n_cells * (64.0 + 192.0 + 8.0) + 4 * 8.0 * rows
+        return traffic
 
     def stored_bytes(self) -> float:
         return 12.0 * self.nonzeros() + 4.0 * self._out.size
@@ -179,6 +188,30 @@ def hexahedron_stiffness(
     return ke.reshape(24, 24)
 
 
+def centre_gradients(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Shape-function gradients at the centre of trilinear hexahedra, volumes, face areas.
+
+    Args:
+        x: node coordinates (n_cells, 8, 3) in the dolfinx/basix vertex order, vertex k at
+            reference position (k & 1, (k >> 1) & 1, (k >> 2) & 1).
+    """
+    k = np.arange(8)
+    ref = np.stack([k & 1, (k >> 1) & 1, (k >> 2) & 1], axis=1).astype(float)
+    dN = (2.0 * ref - 1.0) / 4.0  # d N_k / d xi at the centre of [0, 1]^3 is (+-1/4, ...)
+    jac = np.einsum("eki,kj->eij", x, dN)  # dx_i / dxi_j
+    inv = np.linalg.inv(jac)
+    grad = np.einsum("kj,eji->eki", dN, inv)
+    vol = np.abs(np.linalg.det(jac))  # exact for parallelepipeds, centre rule otherwise
+    areas = np.stack(
+        [
+            np.linalg.norm(np.cross(jac[:, :, a], jac[:, :, b]), axis=1)
+            for a, b in ((0, 1), (1, 2), (0, 2))
+        ],
+        axis=1,
+    )
+    return grad, vol, areas.max(axis=1)
+
+
 class StructuredOperator(StiffnessOperator):
     """K u element by element, with one 24 x 24 matrix per distinct cell Jacobian.
 
@@ -222,28 +255,70 @@ class StructuredOperator(StiffnessOperator):
         else:
             unique, first, types = np.zeros((0, 9)), np.zeros(0, int), np.zeros(0, int)
         self.n_types = len(unique)
+        self.jacobians_m = jac[first].reshape(-1, 3, 3)
         self.kmat = np.ascontiguousarray(
             np.array(
                 [hexahedron_stiffness(jac[i], mu, kappa, volumetric_integration) for i in first]
             ).reshape(-1, 24, 24)
         )
-        # visit the cells layer by layer (by shape) and, within one, by their first node: the
-        # gathered displacements then come from a few cache-resident node rows
+        # the cells are visited in dolfinx's order (a graph reordering of the cells, so that
+        # neighbours share cache lines); visiting them layer by layer measured 0-15 % slower
         types = np.asarray(types, dtype=np.int32).ravel()
-        visit = np.lexsort((cell_nodes.min(axis=1), types)) if n_cells else np.zeros(0, int)
+        visit = np.arange(n_cells)
         self.types = np.ascontiguousarray(types[visit])
         self.dofs3 = np.ascontiguousarray(3 * cell_nodes[visit], dtype=np.int32)
         self.out_fn = dolfinx.fem.Function(V)
         self.out_vec = compat.petsc_vector(self.out_fn)
         self._n_own = dofmap.index_map.size_local * 3
         self._out = self.out_fn.x.array[: self._n_own]
-        self._scratch = np.zeros(24)
+        self._scratch = np.zeros(48)
+        self.bv_grad = np.zeros((self.n_types, 24))
+        self.bv_coeff = np.zeros(self.n_types)
+        self._none = np.zeros(0)
+
+    def set_bulk_viscosity(self, coeff_m3_s) -> None:
+        """Enable the bulk-viscous force in :meth:`apply_with_bulk_viscosity`.
+
+        Args:
+            coeff_m3_s: a function of the per-shape (volume [m^3], largest face area [m^2])
+                arrays giving the factor c_e of f_e = c_e (b_e . v_e) b_e, with b_e the
+                divergence row at the cell centre (see the solver's bulk viscosity).
+        """
+        grad, vol, area = centre_gradients(self._corners(self.jacobians_m))
+        self.bv_grad = np.ascontiguousarray(grad.reshape(self.n_types, 24))
+        self.bv_coeff = np.ascontiguousarray(coeff_m3_s(vol, area), dtype=float)
+
+    @staticmethod
+    def _corners(jac: np.ndarray) -> np.ndarray:
+        k = np.arange(8)
+        ref = np.stack([k & 1, (k >> 1) & 1, (k >> 2) & 1], axis=1).astype(float)
+        return np.einsum("eij,kj->eki", jac, ref)
 
     def apply(self) -> np.ndarray:
         out = self.out_fn.x.array
         out[:] = 0.0
-        _element_matvec(self.u_local, self.dofs3, self.types, self.kmat, self._scratch, out)
+        none = self._none  # an empty velocity: no bulk-viscous term
+        _element_forces(
+            self.u_local, none, self.dofs3, self.types, self.kmat, self.bv_grad, self.bv_coeff,
+            self._scratch, out, none,
+        )  # fmt: skip
         self.out_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
+        return self._out
+
+    def apply_with_bulk_viscosity(self, v_local: np.ndarray, fbv_fn) -> np.ndarray:
+        """K u and, in the same pass over the cells, the bulk-viscous force of the velocity
+        ``v_local`` (owned + ghost entries current) into ``fbv_fn`` (owned entries complete)."""
+        out, fbv = self.out_fn.x.array, fbv_fn.x.array
+        out[:] = 0.0
+        fbv[:] = 0.0
+        _element_forces(
+            self.u_local, v_local, self.dofs3, self.types, self.kmat, self.bv_grad,
+            self.bv_coeff, self._scratch, out, fbv,
+        )  # fmt: skip
+        self.out_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
+        compat.petsc_vector(fbv_fn).ghostUpdate(
+            addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE
+        )
         return self._out
 
     def row_abs_sum_bound(self) -> np.ndarray:
@@ -254,62 +329,41 @@ class StructuredOperator(StiffnessOperator):
         self.out_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
         return self._out.copy()
 
-    def traffic_bytes(self) -> float:
-        """Per cell: 8 x 4 B node indices + 4 B shape index, 24 reads of u and 24
-        read-modify-writes of K u through the cache (counted once per dof: u read, out
-        zeroed, read and written), plus the reverse scatter's ghost rows."""
-        n_cells = self.types.size
+    def traffic_bytes(self, bulk_viscosity: bool = False) -> float:
+        """Per cell 8 x 4 B node indices and a 4 B shape index; the 24 gathers of u and the 24
+        updates of K u hit the cache except the first touch of each dof (u read, K u zeroed,
+        read and written); the element matrices once. With the bulk viscosity, in the same
+        pass: v read, f_bv zeroed, read and written, once per dof."""
         n_local = self.out_fn.x.array.size
-        return 36.0 * n_cells + 8.0 * n_local * 4 + 8.0 * 24 * 24 * self.n_types
+        traffic = 36.0 * self.types.size + 4 * 8.0 * n_local + self.kmat.nbytes
+        return traffic + (4 * 8.0 * n_local if bulk_viscosity else 0.0)
 
     def stored_bytes(self) -> float:
         return 36.0 * self.types.size + 8.0 * 24 * 24 * self.n_types
 
 
-@numba.njit(cache=True)
-def _element_matvec(u, dofs3, types, kmat, ue, out):  # pragma: no cover - numba
-    """out += sum_e A_e^T K_(type e) A_e u: gather 24 values, a 24 x 24 product, scatter.
+@numba.njit(cache=True, fastmath={"contract"})
+def _element_forces(
+    u, v, dofs3, types, kmat, bv_grad, bv_coeff, scratch, out, fbv
+):  # pragma: no cover - numba
+    """out += sum_e A_e^T K_t A_e u, t = types[e]; and, if ``v`` is not empty,
+    fbv += sum_e c_t (b_t . A_e v) A_e^T b_t (the bulk-viscous force).
 
-    The product runs as 24 column updates f += K[:, j] u_j (K symmetric: row j of the stored
-    matrix is column j) into 24 scalar accumulators, which the compiler keeps in registers: no
-    store inside the product and no sum reordered. Written out by hand because numba has no
-    fixed-size register arrays; it is 2 to 3 times faster than the same loop into a scratch
-    array (see docs/operator.md).
+    Per cell: gather 24 displacements, 24 column updates f += K[:, j] u_j (K symmetric: row j
+    of the stored matrix is column j) into 24 scalar accumulators that stay in registers,
+    store them to 24 consecutive scratch entries (which lets LLVM's SLP vectoriser pack the
+    accumulators in SIMD registers), scatter. No sum is reordered; ``contract`` only fuses
+    a * b + c into one rounding. Written out because numba has no register arrays: it is about
+    2.5 times faster than the same loop into a scratch array (docs/operator.md).
     """
+    ue = scratch[:24]
+    fe = scratch[24:]
+    with_bv = v.size > 0
     for e in range(dofs3.shape[0]):
         t = types[e]
-        d0 = dofs3[e, 0]
-        ue[0] = u[d0]
-        ue[1] = u[d0 + 1]
-        ue[2] = u[d0 + 2]
-        d1 = dofs3[e, 1]
-        ue[3] = u[d1]
-        ue[4] = u[d1 + 1]
-        ue[5] = u[d1 + 2]
-        d2 = dofs3[e, 2]
-        ue[6] = u[d2]
-        ue[7] = u[d2 + 1]
-        ue[8] = u[d2 + 2]
-        d3 = dofs3[e, 3]
-        ue[9] = u[d3]
-        ue[10] = u[d3 + 1]
-        ue[11] = u[d3 + 2]
-        d4 = dofs3[e, 4]
-        ue[12] = u[d4]
-        ue[13] = u[d4 + 1]
-        ue[14] = u[d4 + 2]
-        d5 = dofs3[e, 5]
-        ue[15] = u[d5]
-        ue[16] = u[d5 + 1]
-        ue[17] = u[d5 + 2]
-        d6 = dofs3[e, 6]
-        ue[18] = u[d6]
-        ue[19] = u[d6 + 1]
-        ue[20] = u[d6 + 2]
-        d7 = dofs3[e, 7]
-        ue[21] = u[d7]
-        ue[22] = u[d7 + 1]
-        ue[23] = u[d7 + 2]
+        for a in range(8):
+            b = dofs3[e, a]
+            ue[3 * a], ue[3 * a + 1], ue[3 * a + 2] = u[b], u[b + 1], u[b + 2]
         f0 = f1 = f2 = f3 = f4 = f5 = f6 = f7 = 0.0
         f8 = f9 = f10 = f11 = f12 = f13 = f14 = f15 = 0.0
         f16 = f17 = f18 = f19 = f20 = f21 = f22 = f23 = 0.0
@@ -340,30 +394,33 @@ def _element_matvec(u, dofs3, types, kmat, ue, out):  # pragma: no cover - numba
             f21 += k[21] * uj
             f22 += k[22] * uj
             f23 += k[23] * uj
-        out[d0] += f0
-        out[d0 + 1] += f1
-        out[d0 + 2] += f2
-        out[d1] += f3
-        out[d1 + 1] += f4
-        out[d1 + 2] += f5
-        out[d2] += f6
-        out[d2 + 1] += f7
-        out[d2 + 2] += f8
-        out[d3] += f9
-        out[d3 + 1] += f10
-        out[d3 + 2] += f11
-        out[d4] += f12
-        out[d4 + 1] += f13
-        out[d4 + 2] += f14
-        out[d5] += f15
-        out[d5 + 1] += f16
-        out[d5 + 2] += f17
-        out[d6] += f18
-        out[d6 + 1] += f19
-        out[d6 + 2] += f20
-        out[d7] += f21
-        out[d7 + 1] += f22
-        out[d7 + 2] += f23
+        fe[0], fe[1], fe[2] = f0, f1, f2
+        fe[3], fe[4], fe[5] = f3, f4, f5
+        fe[6], fe[7], fe[8] = f6, f7, f8
+        fe[9], fe[10], fe[11] = f9, f10, f11
+        fe[12], fe[13], fe[14] = f12, f13, f14
+        fe[15], fe[16], fe[17] = f15, f16, f17
+        fe[18], fe[19], fe[20] = f18, f19, f20
+        fe[21], fe[22], fe[23] = f21, f22, f23
+        for a in range(8):
+            b = dofs3[e, a]
+            out[b] += fe[3 * a]
+            out[b + 1] += fe[3 * a + 1]
+            out[b + 2] += fe[3 * a + 2]
+        if with_bv:
+            g = bv_grad[t]
+            dx = dy = dz = 0.0  # three partial sums: three short dependency chains
+            for a in range(8):
+                b = dofs3[e, a]
+                dx += g[3 * a] * v[b]
+                dy += g[3 * a + 1] * v[b + 1]
+                dz += g[3 * a + 2] * v[b + 2]
+            div = bv_coeff[t] * ((dx + dy) + dz)
+            for a in range(8):
+                b = dofs3[e, a]
+                fbv[b] += div * g[3 * a]
+                fbv[b + 1] += div * g[3 * a + 1]
+                fbv[b + 2] += div * g[3 * a + 2]
 
 
 @numba.njit(cache=True)

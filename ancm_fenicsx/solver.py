@@ -60,7 +60,7 @@ from petsc4py import PETSc
 
 from . import compat
 from .load import PressureLoad
-from .operator import OPERATORS, make_operator
+from .operator import OPERATORS, centre_gradients, make_operator
 from .substrate import ElasticMaterial
 
 __all__ = [
@@ -228,28 +228,38 @@ def _bulk_viscous_force(v, cell_dofs, grad, coeff, out):  # pragma: no cover - n
                 out[3 * node + i] += div * grad[e, a, i]
 
 
-def _centre_gradients(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Shape-function gradients at the centre of trilinear hexahedra, volumes, face areas.
+@numba.njit(cache=True)
+def _leapfrog_update(
+    f, ku, fbv, a_minus, a_plus_inv, m, c, top_z, dt, v_old, v_new, u, loc
+):  # pragma: no cover - numba
+    """One pass over the owned dofs: v_{n+1/2}, u_{n+1} and the sums the diagnostics need.
 
-    Args:
-        x: node coordinates (n_cells, 8, 3) in the dolfinx/basix vertex order, vertex k at
-            reference position (k & 1, (k >> 1) & 1, (k >> 2) & 1).
+    v_new = (a_minus v_old + dt (f - K u - f_bv)) a_plus_inv, then u += dt v_new; loc[0:12]
+    receives 1/2 v_old.M v_new, 1/2 u.K u (u before the update), f.v_old, f.v_new,
+    v_old.C v_old, v_old.C v_new, v_new.C v_new, the impact-direction sums of f and K u on the
+    face, a slot left for the stop flag, f_bv.v_old and f_bv.v_new.
     """
-    k = np.arange(8)
-    ref = np.stack([k & 1, (k >> 1) & 1, (k >> 2) & 1], axis=1).astype(float)
-    dN = (2.0 * ref - 1.0) / 4.0  # d N_k / d xi at the centre of [0, 1]^3 is (+-1/4, ...)
-    jac = np.einsum("eki,kj->eij", x, dN)  # dx_i / dxi_j
-    inv = np.linalg.inv(jac)
-    grad = np.einsum("kj,eji->eki", dN, inv)
-    vol = np.abs(np.linalg.det(jac))  # exact for parallelepipeds, centre rule otherwise
-    areas = np.stack(
-        [
-            np.linalg.norm(np.cross(jac[:, :, a], jac[:, :, b]), axis=1)
-            for a, b in ((0, 1), (1, 2), (0, 2))
-        ],
-        axis=1,
-    )
-    return grad, vol, areas.max(axis=1)
+    s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = s8 = s10 = s11 = 0.0
+    for i in range(f.size):
+        vo = v_old[i]
+        vn = (a_minus[i] * vo + dt * ((f[i] - ku[i]) - fbv[i])) * a_plus_inv[i]
+        v_new[i] = vn
+        s0 += m[i] * vo * vn
+        s1 += u[i] * ku[i]
+        s2 += f[i] * vo
+        s3 += f[i] * vn
+        cvo = c[i] * vo
+        s4 += cvo * vo
+        s5 += cvo * vn
+        s6 += c[i] * vn * vn
+        s7 += f[i] * top_z[i]
+        s8 += ku[i] * top_z[i]
+        s10 += fbv[i] * vo
+        s11 += fbv[i] * vn
+        u[i] += dt * vn
+    loc[0], loc[1], loc[2], loc[3] = 0.5 * s0, 0.5 * s1, s2, s3
+    loc[4], loc[5], loc[6], loc[7], loc[8] = s4, s5, s6, s7, s8
+    loc[10], loc[11] = s10, s11
 
 
 @numba.njit(cache=True)
@@ -361,18 +371,27 @@ class ExplicitSolver:
         self.top_z = top.ravel()
         self.h_min_m = self._smallest_edge(coords)
 
-        # ---- linear bulk viscosity, element by element on the owned cells
+        # ---- linear bulk viscosity, element by element on the owned cells: fused into the
+        # structured operator's pass over the cells, or a kernel of its own beside the assembled K
         if bulk_viscosity < 0:
             raise ValueError(f"bulk_viscosity must be >= 0, got {bulk_viscosity}")
         self.bulk_viscosity = float(bulk_viscosity)
-        n_cells = mesh.topology.index_map(3).size_local
-        dofmap = V.dofmap
-        self._cell_dofs = np.array([dofmap.cell_dofs(c) for c in range(n_cells)], dtype=np.int64)
-        all_coords = V.tabulate_dof_coordinates()
-        grad, vol, area = _centre_gradients(all_coords[self._cell_dofs])
-        self._bv_grad = np.ascontiguousarray(grad)
-        self._bv_coeff = self.bulk_viscosity * rho * mat.p_wave_speed_m_s * (vol / area) * vol
-        self.v_fn = dolfinx.fem.Function(V)
+        bv_factor = self.bulk_viscosity * rho * mat.p_wave_speed_m_s
+
+        def bv_coefficient(vol, area):  # c_e = b1 rho c_p L_e V_e, L_e = V_e / A_max
+            return bv_factor * (vol / area) * vol
+
+        if self.op.name == "structured":
+            self.op.set_bulk_viscosity(bv_coefficient)
+        else:
+            n_cells = mesh.topology.index_map(3).size_local
+            dofmap = V.dofmap
+            self._cell_dofs = np.array(
+                [dofmap.cell_dofs(c) for c in range(n_cells)], dtype=np.int64
+            ).reshape(n_cells, 8)
+            grad, vol, area = centre_gradients(V.tabulate_dof_coordinates()[self._cell_dofs])
+            self._bv_grad = np.ascontiguousarray(grad)
+            self._bv_coeff = bv_coefficient(vol, area)
         self.fbv_fn = dolfinx.fem.Function(V)
         self.fbv_vec = compat.petsc_vector(self.fbv_fn)
         self.f_bv = self.fbv_fn.x.array[: self.n_own]
@@ -387,10 +406,11 @@ class ExplicitSolver:
         self.u_vec = compat.petsc_vector(self.u_fn)
         self.u = self.u_fn.x.array[: self.n_own]
         self.Ku = self.op.apply()  # the operator's output buffer, rewritten by every apply
-        self.v_old = np.zeros(self.n_own)
-        self.v_new = np.zeros(self.n_own)
-        self._tmp = np.zeros(self.n_own)
-        self._tmp2 = np.zeros(self.n_own)
+        # the two half-step velocities live in Functions (ghosts for the bulk viscosity) and
+        # swap roles every step
+        self._v_old_fn, self._v_new_fn = dolfinx.fem.Function(V), dolfinx.fem.Function(V)
+        self.v_old = self._v_old_fn.x.array[: self.n_own]
+        self.v_new = self._v_new_fn.x.array[: self.n_own]
         self.t_s = 0.0
         self.step_index = 0
         self.dt_s = math.nan
@@ -527,6 +547,23 @@ class ExplicitSolver:
         self.t_s, self.step_index = 0.0, 0
         self._w_ext_acc = self._w_abs_acc = self._w_bv_acc = 0.0
 
+    def _internal_forces(self, v_fn) -> None:
+        """K u_n into ``self.Ku`` and, if ``v_fn`` is given, its bulk-viscous force into
+        ``self.f_bv`` (owned entries complete on return)."""
+        if v_fn is None:
+            self.op.apply()
+            return
+        v_fn.x.scatter_forward()
+        if self.op.name == "structured":
+            self.op.apply_with_bulk_viscosity(v_fn.x.array, self.fbv_fn)
+            return
+        self.op.apply()
+        self.fbv_fn.x.array[:] = 0.0
+        _bulk_viscous_force(
+            v_fn.x.array, self._cell_dofs, self._bv_grad, self._bv_coeff, self.fbv_fn.x.array
+        )
+        self.fbv_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
+
     def step(self, extra_force: np.ndarray | None = None, stop: bool = False) -> StepDiagnostics:
         """Advance from t_n to t_{n+1}; return the diagnostics at t_n (before the update).
 
@@ -545,48 +582,17 @@ class ExplicitSolver:
         f = self.f_ext
         if extra_force is not None:
             f += extra_force
-        # internal force, bulk-viscous force (lagged velocity) and the velocity update
-        self.op.apply()  # into self.Ku
-        tmp, v_old, v_new = self._tmp, self.v_old, self.v_new
-        fbv = self.f_bv
-        if self.bulk_viscosity > 0:
-            self.v_fn.x.array[: self.n_own] = v_old
-            self.v_fn.x.scatter_forward()
-            self.fbv_fn.x.array[:] = 0.0
-            _bulk_viscous_force(
-                self.v_fn.x.array,
-                self._cell_dofs,
-                self._bv_grad,
-                self._bv_coeff,
-                self.fbv_fn.x.array,
-            )
-            self.fbv_vec.ghostUpdate(
-                addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE
-            )
-        np.subtract(f, self.Ku, out=tmp)
-        tmp -= fbv
-        tmp *= dt
-        np.multiply(self._a_minus, v_old, out=v_new)
-        v_new += tmp
-        v_new *= self._a_plus_inv
-        # diagnostics at t_n (owned dofs), reduced over ranks in one collective
+        # internal force and bulk-viscous force (lagged velocity v_{n-1/2})
+        self._internal_forces(self._v_old_fn if self.bulk_viscosity > 0 else None)
+        # u_z at the probes at t_n, then one pass: the velocity and displacement updates and
+        # the diagnostics at t_n (owned dofs), reduced over ranks in one collective below
         loc = self._send
-        np.multiply(self.m, v_old, out=tmp)
-        loc[0] = 0.5 * (tmp @ v_new)
-        loc[1] = 0.5 * (self.u @ self.Ku)
-        loc[2] = f @ v_old
-        loc[3] = f @ v_new
-        np.multiply(self.c, v_old, out=tmp)
-        loc[4] = tmp @ v_old
-        loc[5] = tmp @ v_new
-        np.multiply(self.c, v_new, out=tmp)
-        loc[6] = tmp @ v_new
-        loc[7] = f @ self.top_z
-        loc[8] = self.Ku @ self.top_z
-        loc[9] = 1.0 if stop else 0.0
-        loc[10] = fbv @ v_old
-        loc[11] = fbv @ v_new
         _probe_values(self.u_fn.x.array, self.probe_dofs, self.probe_weights, loc[12:])
+        _leapfrog_update(
+            f, self.Ku, self.f_bv, self._a_minus, self._a_plus_inv, self.m, self.c, self.top_z,
+            dt, self.v_old, self.v_new, self.u, loc,
+        )  # fmt: skip
+        loc[9] = 1.0 if stop else 0.0
         g = self._recv
         self.comm.Allreduce(loc, g, op=MPI.SUM)
         s = self.symmetry_factor
@@ -605,11 +611,10 @@ class ExplicitSolver:
         diag.viscous_J = self._w_bv_acc + 0.5 * dt * g1
         self._w_bv_acc += 0.5 * dt * (g1 + g2)
         self.probe_uz[:] = g[12:]
-        # displacement update; keep ghosts current for probes and output
-        np.multiply(v_new, dt, out=tmp)
-        self.u += tmp
+        # keep the displacement's ghosts current for the next K u, the probes and the output
         self.u_fn.x.scatter_forward()
-        self.v_old, self.v_new = v_new, v_old
+        self.v_old, self.v_new = self.v_new, self.v_old
+        self._v_old_fn, self._v_new_fn = self._v_new_fn, self._v_old_fn
         self.t_s = (self.step_index + 1) * dt
         self.step_index += 1
         return diag

@@ -1,11 +1,14 @@
-"""ANCM explicit-step benchmark: case 1 on the paper's full mesh and on the quarter model.
+"""ANCM explicit-step benchmark: assembled against structured operator, full and quarter model.
 
     mpirun -n 2 .venv/bin/python benchmarks/bench_ancm.py [--steps 100] [--case cases/case1.toml]
 
-Prints, per model: cells, dofs, set-up time, seconds per step, the estimated wall time of the
-3 ms run, and the estimated memory traffic per step against a memory bandwidth measured in the
-same run (a STREAM-like add on every rank at once): the step is memory-bound, so
-traffic / bandwidth is its floor.
+For each model (the paper's full mesh and the quarter model) one mesh is built (its gmsh time is
+printed) and both internal-force operators run on it in the same process: the solver's set-up
+time (forms, operator, stable step), seconds per step (the whole
+step: load, K u, bulk viscosity, update, diagnostics, ghost exchange), their ratio, the
+estimated wall time of the 3 ms run, and each one's memory traffic per step against a memory
+bandwidth measured in the same run (a STREAM-like add on every rank at once): the step is
+memory-bound for the assembled operator, so traffic / bandwidth is its floor.
 """
 
 from __future__ import annotations
@@ -20,10 +23,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 from mpi4py import MPI  # noqa: E402
-from petsc4py import PETSc  # noqa: E402
 
 from ancm_fenicsx.ancm import build_load, build_solver  # noqa: E402
 from ancm_fenicsx.config import load_case  # noqa: E402
+from meshes.substrate import build_substrate_mesh  # noqa: E402
+
+PAPER = "paper (ABAQUS/Explicit, 16 cores, AMD Threadripper PRO 5975WX): ANCM case 1, 12 min"
 
 
 def measure_bandwidth(comm, n: int = 40_000_000, repeats: int = 5) -> float:
@@ -40,28 +45,23 @@ def measure_bandwidth(comm, n: int = 40_000_000, repeats: int = 5) -> float:
 
 
 def step_traffic_bytes(solver) -> float:
-    """Estimated bytes moved per step, summed over ranks.
-
-    CSR matvec: 8 B value + 4 B column index per non-zero, 4 B row pointer per row, the input
-    vector once and the output once; ~16 passes of 8 B over the dof vectors for the update and
-    the diagnostics; the bulk-viscosity kernel reads 8 dof indices, 24 gradients and a
-    coefficient per cell and gathers/scatters the velocity and force.
-    """
-    nnz = solver.K.getInfo(PETSc.Mat.InfoType.LOCAL)["nz_used"]
-    rows = solver.n_own
-    local = 12.0 * nnz + 4.0 * rows + 16.0 * rows + 16 * 8.0 * rows
-    if solver.bulk_viscosity > 0:
-        local += solver._cell_dofs.shape[0] * (8 * 8 + 24 * 8 + 8 + 2 * 24 * 8)
+    """Estimated bytes one step moves, summed over ranks: the operator (with the bulk viscosity
+    when it is on, see ``traffic_bytes``) and the one-pass update, which reads 10 and writes 2
+    dof vectors of 8 B; the face load and the ghost exchanges are small beside them."""
+    local = solver.op.traffic_bytes(solver.bulk_viscosity > 0) + 12 * 8.0 * solver.n_own
     return solver.comm.allreduce(local, MPI.SUM)
 
 
-def bench(case, comm, quarter: bool, steps: int) -> dict:
+def bench(case, comm, quarter: bool, operator: str, steps: int, mesh_data, mesh_s: float) -> dict:
+    comm.Barrier()
     t0 = time.perf_counter()
     load = build_load(case)
-    solver, info = build_solver(case, comm, quarter, load)
+    case.run["operator"] = operator
+    solver, info = build_solver(case, comm, quarter, load, mesh_data=mesh_data)
     dt = solver.default_time_step(case.run["dt_safety"])
     solver.set_time_step(dt)
     solver.set_initial_state()
+    comm.Barrier()
     setup = time.perf_counter() - t0
     for _ in range(5):  # warm-up (numba compilation, first touches)
         solver.step()
@@ -72,18 +72,19 @@ def bench(case, comm, quarter: bool, steps: int) -> dict:
     comm.Barrier()
     per_step = (time.perf_counter() - t1) / steps
     n_run = math.ceil(case.run["end_time_s"] / dt)
-    nnz = comm.allreduce(solver.K.getInfo(PETSc.Mat.InfoType.LOCAL)["nz_used"], MPI.SUM)
     return dict(
         model="quarter" if quarter else "full",
+        operator=operator,
         cells=info.n_cells_global,
         dofs=solver.n_dofs_global,
-        nnz=nnz,
+        mesh_s=mesh_s,
         setup_s=setup,
         dt_s=dt,
         steps_3ms=n_run,
         per_step_s=per_step,
-        run_s=per_step * n_run + setup,
+        run_s=mesh_s + setup + per_step * n_run,
         traffic_B=step_traffic_bytes(solver),
+        stored_B=comm.allreduce(solver.op.stored_bytes(), MPI.SUM),
     )
 
 
@@ -92,31 +93,52 @@ def main() -> int:
     parser.add_argument("--case", default=str(Path(__file__).parents[1] / "cases/case1.toml"))
     parser.add_argument("--steps", type=int, default=100)
     parser.add_argument("--models", default="full,quarter")
+    parser.add_argument("--operators", default="assembled,structured")
     args = parser.parse_args()
     comm = MPI.COMM_WORLD
     case = load_case(args.case)
     bandwidth = measure_bandwidth(comm)
-    rows = [bench(case, comm, m == "quarter", args.steps) for m in args.models.split(",")]
+    rows = []
+    s = case.substrate
+    for model in args.models.split(","):
+        comm.Barrier()
+        t0 = time.perf_counter()
+        mesh_data = build_substrate_mesh(
+            comm, s["length_m"], s["width_m"], s["height_m"], s["h_top_m"], s["h_bottom_m"],
+            model == "quarter",
+        )  # fmt: skip
+        mesh_s = time.perf_counter() - t0
+        for operator in args.operators.split(","):  # both operators on the same mesh
+            rows.append(
+                bench(case, comm, model == "quarter", operator, args.steps, mesh_data, mesh_s)
+            )
     if comm.rank == 0:
         print(
             f"case {case['case']['name']}, {comm.size} rank(s), {args.steps} timed steps; "
             f"measured memory bandwidth {bandwidth / 1e9:.1f} GB/s (c = a + b, all ranks)"
         )
         head = (
-            f"{'model':8s} {'cells':>9s} {'dofs':>10s} {'nnz':>11s} {'setup s':>8s} "
-            f"{'dt us':>6s} {'steps':>6s} {'ms/step':>8s} {'3 ms run':>9s} "
-            f"{'MB/step':>8s} {'floor ms':>8s} {'of floor':>8s}"
+            f"{'model':8s} {'operator':10s} {'cells':>9s} {'dofs':>10s} {'mesh s':>6s} "
+            f"{'setup s':>7s} "
+            f"{'dt us':>6s} {'steps':>6s} {'ms/step':>8s} {'speed-up':>8s} {'3 ms run':>9s} "
+            f"{'op. MB':>7s} {'MB/step':>8s} {'floor ms':>8s} {'of floor':>8s}"
         )
         print(head)
+        base = {}
         for r in rows:
+            base.setdefault(r["model"], r["per_step_s"])
             floor = r["traffic_B"] / bandwidth
             print(
-                f"{r['model']:8s} {r['cells']:9,d} {r['dofs']:10,d} {r['nnz']:11,.0f} "
-                f"{r['setup_s']:8.1f} {r['dt_s'] * 1e6:6.3f} {r['steps_3ms']:6d} "
-                f"{r['per_step_s'] * 1e3:8.2f} {r['run_s']:8.0f}s {r['traffic_B'] / 1e6:8.0f} "
+                f"{r['model']:8s} {r['operator']:10s} {r['cells']:9,d} {r['dofs']:10,d} "
+                f"{r['mesh_s']:6.1f} {r['setup_s']:7.1f} {r['dt_s'] * 1e6:6.3f} "
+                f"{r['steps_3ms']:6d} "
+                f"{r['per_step_s'] * 1e3:8.2f} {base[r['model']] / r['per_step_s']:7.2f}x "
+                f"{r['run_s']:8.0f}s {r['stored_B'] / 1e6:7.0f} {r['traffic_B'] / 1e6:8.0f} "
                 f"{floor * 1e3:8.2f} {r['per_step_s'] / floor:7.2f}x"
             )
-        print("paper (ABAQUS/Explicit, 16 cores, AMD Threadripper PRO 5975WX): ANCM 12 min")
+        print("speed-up: against the first operator listed for the same model, same run")
+        print("3 ms run: mesh + set-up + steps x ms/step (the outputs' cost not included)")
+        print(PAPER)
     return 0
 
 

@@ -5,10 +5,15 @@ Geometry (SI units, metres): the impact face is the plane z = 0 and the solid oc
 model covers |x| <= length_m / 2, |y| <= width_m / 2; the quarter model 0 <= x, 0 <= y with the
 symmetry planes x = 0 and y = 0 tagged.
 
-The in-plane element size is ``h_top_m`` (uniform in x and y). Vertically, layer heights grow
-linearly from ``h_top_m`` at the impact face to at most ``h_bottom_m`` at the bottom: the number
-of layers is n = ceil(2 H / (h_top + h_bottom)) and the bottom layer is 2 H / n - h_top, so the
-face layer keeps exactly ``h_top_m``.
+The in-plane element size is ``h_top_m``, uniform in x and y by default. With in-plane grading
+(``grading_start_m`` finite) it stays ``h_top_m`` for |x|, |y| <= grading_start_m (rounded up to
+whole elements) and grows geometrically outside, by at most ``grading_ratio`` per element (the
+ratio is lowered so that the last element ends on the side), up to ``h_side_m``. The cells stay
+boxes, so the structured operator applies.
+
+Vertically, layer heights grow linearly from ``h_top_m`` at the impact face to at most
+``h_bottom_m`` at the bottom: the number of layers is n = ceil(2 H / (h_top + h_bottom)) and the
+bottom layer is 2 H / n - h_top, so the face layer keeps exactly ``h_top_m``.
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["FACET_TAGS", "MeshInfo", "build_substrate_mesh", "layer_heights"]
+__all__ = ["FACET_TAGS", "MeshInfo", "build_substrate_mesh", "graded_lines", "layer_heights"]
 
 #: Facet tags of the substrate block.
 FACET_TAGS: dict[str, int] = {"impact": 1, "bottom": 2, "side": 3, "symmetry_x": 4, "symmetry_y": 5}
@@ -39,6 +44,53 @@ class MeshInfo:
     x_range_m: tuple[float, float]
     y_range_m: tuple[float, float]
     height_m: float
+    x_lines_m: tuple[float, ...] = ()
+    y_lines_m: tuple[float, ...] = ()
+    grading_start_m: float = math.inf
+
+
+def graded_lines(
+    half_m: float, h_m: float, start_m: float = math.inf, ratio: float = 1.2, h_max_m: float = 0.0
+) -> np.ndarray:
+    """Node positions on [0, half_m]: spacing h_m up to start_m, then growing by ``ratio``.
+
+    Args:
+        half_m: the half-width (the symmetry plane is at 0) [m].
+        h_m: the spacing of the uniform core [m].
+        start_m: where the grading starts [m]; inf (or >= half_m) gives a uniform spacing.
+        ratio: the largest growth of the spacing from one element to the next (> 1); the
+            fewest elements that reach the side at this ratio are kept, at the ratio that makes
+            them end exactly on it.
+        h_max_m: the largest spacing [m] (0 = no cap).
+
+    Returns:
+        Increasing positions from 0 to half_m, the core's exactly k h_m.
+    """
+    n_uniform = max(1, round(half_m / h_m))
+    if not start_m < half_m - h_m:
+        return half_m * np.arange(n_uniform + 1) / n_uniform
+    if not ratio > 1.0:
+        raise ValueError(f"grading ratio must be > 1, got {ratio}")
+    n_core = math.ceil(start_m / h_m - 1e-9)
+    core = h_m * np.arange(n_core + 1)
+    rest = half_m - core[-1]
+
+    def widths(r: float, n: int) -> np.ndarray:
+        w = h_m * r ** np.arange(1, n + 1)
+        return np.minimum(w, h_max_m) if h_max_m > 0 else w
+
+    n = 1
+    while widths(ratio, n).sum() < rest:
+        n += 1
+    if widths(1.0, n).sum() > rest:  # a band of a few elements: split it evenly
+        w = np.full(n, rest / n)
+    else:  # the growth ratio in [1, ratio] with which n elements end on the side
+        lo, hi = 1.0, ratio
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if widths(mid, n).sum() < rest else (lo, mid)
+        w = widths(hi, n)
+    return np.concatenate([core, core[-1] + np.cumsum(w)[:-1], [half_m]])
 
 
 def layer_heights(height_m: float, h_top_m: float, h_bottom_m: float) -> np.ndarray:
@@ -62,8 +114,14 @@ def build_substrate_mesh(
     h_top_m: float,
     h_bottom_m: float,
     quarter: bool = False,
+    grading_start_m: float = math.inf,
+    grading_ratio: float = 1.2,
+    h_side_m: float = 0.0,
 ):
     """Build the block on rank 0 with gmsh and distribute it over ``comm``.
+
+    ``grading_start_m``, ``grading_ratio`` and ``h_side_m`` grade the in-plane element size
+    outside a uniform core (see :func:`graded_lines`); the default keeps it uniform.
 
     Returns:
         ``(mesh, facet_tags, info)``: the dolfinx mesh, a facet MeshTags with :data:`FACET_TAGS`
@@ -74,8 +132,17 @@ def build_substrate_mesh(
 
     x0, x1 = (0.0, length_m / 2) if quarter else (-length_m / 2, length_m / 2)
     y0, y1 = (0.0, width_m / 2) if quarter else (-width_m / 2, width_m / 2)
-    nx = max(1, round((x1 - x0) / h_top_m))
-    ny = max(1, round((y1 - y0) / h_top_m))
+    lines = []
+    for half in (length_m / 2, width_m / 2):
+        if math.isinf(grading_start_m):  # the uniform mesh
+            lo = 0.0 if quarter else -half
+            n = max(1, round((half - lo) / h_top_m))
+            lines.append(lo + (half - lo) * np.arange(n + 1) / n)
+            continue
+        pos = graded_lines(half, h_top_m, grading_start_m, grading_ratio, h_side_m)
+        lines.append(pos if quarter else np.concatenate([-pos[:0:-1], pos]))
+    x_lines, y_lines = lines
+    nx, ny = len(x_lines) - 1, len(y_lines) - 1
     dz = layer_heights(height_m, h_top_m, h_bottom_m)
     if comm.rank == 0:
         gmsh.initialize(interruptible=False) if _gmsh_takes_interruptible() else gmsh.initialize()
@@ -118,31 +185,38 @@ def build_substrate_mesh(
     if comm.rank == 0:
         gmsh.finalize()
     # gmsh's transfinite interpolation leaves ~1e-13 relative noise on the node coordinates
-    # (-2.5000000000005e-4 for -2.5e-4): snap every node to its grid line, so that all cells of a
-    # layer are the same box (the structured operator relies on it) to the last bit
+    # (-2.5000000000005e-4 for -2.5e-4): move every node to its grid line (gmsh's uniform line
+    # i -> x_lines[i], which also applies the in-plane grading), so that all cells of a layer
+    # and column are the same box (the structured operator relies on it) to the last bit
     geo = mesh.geometry.x
-    for axis, lines in enumerate(
+    for axis, (lo, hi, target) in enumerate(
         (
-            x0 + (x1 - x0) * np.arange(nx + 1) / nx,
-            y0 + (y1 - y0) * np.arange(ny + 1) / ny,
-            np.concatenate([[0.0], np.cumsum(dz)[:-1], [height_m]]),
+            (x0, x1, x_lines),
+            (y0, y1, y_lines),
+            (0.0, height_m, np.concatenate([[0.0], np.cumsum(dz)[:-1], [height_m]])),
         )
     ):
-        nearest = np.abs(geo[:, axis, None] - lines[None, :]).argmin(axis=1)
-        geo[:, axis] = lines[nearest]
+        if axis < 2:
+            index = np.rint((geo[:, axis] - lo) / (hi - lo) * (len(target) - 1)).astype(int)
+        else:  # gmsh placed the layers at the graded heights already
+            index = np.abs(geo[:, axis, None] - target[None, :]).argmin(axis=1)
+        geo[:, axis] = target[index]
     n_cells = mesh.topology.index_map(3).size_global
     info = MeshInfo(
         n_cells_global=n_cells,
         nx=nx,
         ny=ny,
         nz=len(dz),
-        hx_m=(x1 - x0) / nx,
-        hy_m=(y1 - y0) / ny,
+        hx_m=float(np.diff(x_lines).min()),
+        hy_m=float(np.diff(y_lines).min()),
         layer_heights_m=tuple(float(h) for h in dz),
         quarter=quarter,
         x_range_m=(x0, x1),
         y_range_m=(y0, y1),
         height_m=height_m,
+        x_lines_m=tuple(float(x) for x in x_lines),
+        y_lines_m=tuple(float(y) for y in y_lines),
+        grading_start_m=float(grading_start_m),
     )
     if n_cells != nx * ny * len(dz):
         raise RuntimeError(f"gmsh made {n_cells} cells, expected {nx * ny * len(dz)} hexahedra")

@@ -14,7 +14,7 @@ from petsc4py import PETSc
 
 from ancm_fenicsx import compat
 from ancm_fenicsx.load import AnalyticalLoad, UniformDiskLoad
-from ancm_fenicsx.solver import ExplicitSolver, TimeStepError, _bulk_viscous_force
+from ancm_fenicsx.solver import ExplicitSolver, TimeStepError
 from ancm_fenicsx.substrate import ElasticMaterial
 from meshes.substrate import build_substrate_mesh
 
@@ -282,8 +282,11 @@ def test_stable_limit_is_sharp(comm):
     assert growth[0.99] < 10
 
 
-def test_bulk_viscous_kernel_equals_ufl_form(comm):
-    solver = make_solver(comm, (2e-3, 2e-3, 1.5e-3), (250e-6, 400e-6), bulk_viscosity=0.06)
+@pytest.mark.parametrize("operator", ["structured", "assembled"])
+def test_bulk_viscous_kernel_equals_ufl_form(comm, operator):
+    solver = make_solver(
+        comm, (2e-3, 2e-3, 1.5e-3), (250e-6, 400e-6), bulk_viscosity=0.06, operator=operator
+    )
     mesh, mat = solver.mesh, solver.material
     # L_e = V / A_max per cell, from the geometry, as a DG0 coefficient
     V0 = compat.scalar_space(mesh, "DG", 0)
@@ -304,11 +307,7 @@ def test_bulk_viscous_kernel_equals_ufl_form(comm):
     v.x.array[:] = np.sin(3e3 * xyz @ np.array([1.0, 2.0, 3.0]))[:, None].repeat(3, 1).ravel()
     ref = B.createVecLeft()
     B.mult(compat.petsc_vector(v), ref)
-    solver.fbv_fn.x.array[:] = 0.0
-    _bulk_viscous_force(
-        v.x.array, solver._cell_dofs, solver._bv_grad, solver._bv_coeff, solver.fbv_fn.x.array
-    )
-    solver.fbv_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
+    solver._internal_forces(v)  # K u (u = 0 here) and the bulk-viscous force of v
     diff = comm.allreduce(float(np.abs(solver.f_bv - ref.array).max()), MPI.MAX)
     scale = comm.allreduce(float(np.abs(ref.array).max()), MPI.MAX)
     # round-off: each entry sums up to 8 cells x 24 terms that cancel to ~1e-3 of their size
