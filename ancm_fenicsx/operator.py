@@ -14,7 +14,7 @@ Two implementations of one interface (:class:`StiffnessOperator`), chosen per ru
     in x and y), so the trilinear map of every cell is affine, its element matrix depends only on
     its Jacobian, and there are only as many distinct matrices as distinct (h_x, h_y, h_z)
     triples: one per z-layer on the paper's mesh. A step then reads the displacement, the
-    cells' 8 node indices and a 1-byte/4-byte shape index per cell, and adds 24 entries per
+    cells' 8 node indices and a 4-byte shape index per cell, and adds 24 entries per
     cell into the force; the 24 x 24 matrices (4.6 kB each) stay in cache. See
     ``docs/operator.md`` for the design and its memory traffic.
 
@@ -53,7 +53,6 @@ class StiffnessOperator:
 
     Attributes:
         name: ``"assembled"`` or ``"structured"``.
-        out_fn: the Function that receives K u (owned entries complete after :meth:`apply`).
     """
 
     name: str
@@ -134,6 +133,15 @@ class AssembledOperator(StiffnessOperator):
         return 12.0 * self.nonzeros() + 4.0 * self._out.size
 
 
+#: Reference positions of the 8 vertices of a hexahedron in the dolfinx/basix order.
+_VERTICES = np.array([[k & 1, (k >> 1) & 1, (k >> 2) & 1] for k in range(8)], dtype=float)
+
+
+def _corners(jac: np.ndarray) -> np.ndarray:
+    """Vertex offsets J xi_k (n, 8, 3) of parallelepipeds with Jacobians ``jac`` (n, 3, 3)."""
+    return np.einsum("eij,kj->eki", jac, _VERTICES)
+
+
 def _gauss_01(n: int) -> tuple[np.ndarray, np.ndarray]:
     x, w = np.polynomial.legendre.leggauss(n)
     return 0.5 * (x + 1.0), 0.5 * w
@@ -158,8 +166,7 @@ def hexahedron_stiffness(
     Args:
         jacobian: dx_i / dxi_j of the map from [0, 1]^3 (3 x 3) [m].
     """
-    k = np.arange(8)
-    ref = np.stack([k & 1, (k >> 1) & 1, (k >> 2) & 1], axis=1).astype(float)
+    ref = _VERTICES
     inv = np.linalg.inv(jacobian)
     det = abs(float(np.linalg.det(jacobian)))
     eye = np.eye(3)
@@ -195,9 +202,7 @@ def centre_gradients(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]
         x: node coordinates (n_cells, 8, 3) in the dolfinx/basix vertex order, vertex k at
             reference position (k & 1, (k >> 1) & 1, (k >> 2) & 1).
     """
-    k = np.arange(8)
-    ref = np.stack([k & 1, (k >> 1) & 1, (k >> 2) & 1], axis=1).astype(float)
-    dN = (2.0 * ref - 1.0) / 4.0  # d N_k / d xi at the centre of [0, 1]^3 is (+-1/4, ...)
+    dN = (2.0 * _VERTICES - 1.0) / 4.0  # d N_k / d xi at the centre of [0, 1]^3 is (+-1/4, ...)
     jac = np.einsum("eki,kj->eij", x, dN)  # dx_i / dxi_j
     inv = np.linalg.inv(jac)
     grad = np.einsum("kj,eji->eki", dN, inv)
@@ -237,16 +242,13 @@ class StructuredOperator(StiffnessOperator):
         cell_nodes = cell_nodes.reshape(n_cells, 8)
         x = V.tabulate_dof_coordinates()[cell_nodes]  # (n_cells, 8, 3)
         jac = np.stack([x[:, 1] - x[:, 0], x[:, 2] - x[:, 0], x[:, 4] - x[:, 0]], axis=2)
-        k = np.arange(8)
-        ref = np.stack([k & 1, (k >> 1) & 1, (k >> 2) & 1], axis=1).astype(float)
-        affine = x[:, :1, :] + np.einsum("eij,kj->eki", jac, ref)
-        size = float(np.abs(jac).max(initial=0.0))
-        size = comm.allreduce(size, MPI.MAX)
-        bad = int(np.count_nonzero(np.abs(affine - x).max(axis=(1, 2), initial=0.0) > 1e-9 * size))
-        if comm.allreduce(bad, MPI.SUM):
+        size = comm.allreduce(float(np.abs(jac).max(initial=0.0)), MPI.MAX)
+        off = np.abs(x[:, :1, :] + _corners(jac) - x).max(axis=(1, 2), initial=0.0)
+        bad = comm.allreduce(int(np.count_nonzero(off > 1e-9 * size)), MPI.SUM)
+        if bad:
             raise ValueError(
                 "operator = 'structured' needs a mesh of parallelepiped cells (an affine trilinear "
-                f"map); {comm.allreduce(bad, MPI.SUM)} cells are not: use operator = 'assembled'"
+                f"map); {bad} cells are not: use operator = 'assembled'"
             )
         # distinct Jacobians, identified to 1e-10 of the largest cell edge
         keys = np.round(jac.reshape(n_cells, 9) / (1e-10 * size)).astype(np.int64)
@@ -263,10 +265,8 @@ class StructuredOperator(StiffnessOperator):
         )
         # the cells are visited in dolfinx's order (a graph reordering of the cells, so that
         # neighbours share cache lines); visiting them layer by layer measured 0-15 % slower
-        types = np.asarray(types, dtype=np.int32).ravel()
-        visit = np.arange(n_cells)
-        self.types = np.ascontiguousarray(types[visit])
-        self.dofs3 = np.ascontiguousarray(3 * cell_nodes[visit], dtype=np.int32)
+        self.types = np.ascontiguousarray(np.asarray(types).ravel(), dtype=np.int32)
+        self.dofs3 = np.ascontiguousarray(3 * cell_nodes, dtype=np.int32)
         self.out_fn = dolfinx.fem.Function(V)
         self.out_vec = compat.petsc_vector(self.out_fn)
         self._n_own = dofmap.index_map.size_local * 3
@@ -284,15 +284,9 @@ class StructuredOperator(StiffnessOperator):
                 arrays giving the factor c_e of f_e = c_e (b_e . v_e) b_e, with b_e the
                 divergence row at the cell centre (see the solver's bulk viscosity).
         """
-        grad, vol, area = centre_gradients(self._corners(self.jacobians_m))
+        grad, vol, area = centre_gradients(_corners(self.jacobians_m))
         self.bv_grad = np.ascontiguousarray(grad.reshape(self.n_types, 24))
         self.bv_coeff = np.ascontiguousarray(coeff_m3_s(vol, area), dtype=float)
-
-    @staticmethod
-    def _corners(jac: np.ndarray) -> np.ndarray:
-        k = np.arange(8)
-        ref = np.stack([k & 1, (k >> 1) & 1, (k >> 2) & 1], axis=1).astype(float)
-        return np.einsum("eij,kj->eki", jac, ref)
 
     def apply(self) -> np.ndarray:
         out = self.out_fn.x.array
