@@ -277,7 +277,8 @@ class StructuredOperator(StiffnessOperator):
         self._none = np.zeros(0)
 
     def set_bulk_viscosity(self, coeff_m3_s) -> None:
-        """Enable the bulk-viscous force in :meth:`apply_with_bulk_viscosity`.
+        """Enable the bulk-viscous force of :meth:`apply_with_bulk_viscosity`, which it writes
+        into ``self.fbv_fn`` (made here).
 
         Args:
             coeff_m3_s: a function of the per-shape (volume [m^3], largest face area [m^2])
@@ -287,6 +288,8 @@ class StructuredOperator(StiffnessOperator):
         grad, vol, area = centre_gradients(_corners(self.jacobians_m))
         self.bv_grad = np.ascontiguousarray(grad.reshape(self.n_types, 24))
         self.bv_coeff = np.ascontiguousarray(coeff_m3_s(vol, area), dtype=float)
+        self.fbv_fn = dolfinx.fem.Function(self.out_fn.function_space)
+        self._fbv_vec = compat.petsc_vector(self.fbv_fn)
 
     def apply(self) -> np.ndarray:
         out = self.out_fn.x.array
@@ -299,10 +302,11 @@ class StructuredOperator(StiffnessOperator):
         self.out_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
         return self._out
 
-    def apply_with_bulk_viscosity(self, v_local: np.ndarray, fbv_fn) -> np.ndarray:
+    def apply_with_bulk_viscosity(self, v_local: np.ndarray) -> np.ndarray:
         """K u and, in the same pass over the cells, the bulk-viscous force of the velocity
-        ``v_local`` (owned + ghost entries current) into ``fbv_fn`` (owned entries complete)."""
-        out, fbv = self.out_fn.x.array, fbv_fn.x.array
+        ``v_local`` (owned + ghost entries current) into ``self.fbv_fn`` (owned entries
+        complete); see :meth:`set_bulk_viscosity`."""
+        out, fbv = self.out_fn.x.array, self.fbv_fn.x.array
         out[:] = 0.0
         fbv[:] = 0.0
         _element_forces(
@@ -310,9 +314,7 @@ class StructuredOperator(StiffnessOperator):
             self.bv_coeff, self._scratch, out, fbv,
         )  # fmt: skip
         self.out_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
-        compat.petsc_vector(fbv_fn).ghostUpdate(
-            addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE
-        )
+        self._fbv_vec.ghostUpdate(addv=PETSc.InsertMode.ADD_VALUES, mode=PETSc.ScatterMode.REVERSE)
         return self._out
 
     def row_abs_sum_bound(self) -> np.ndarray:

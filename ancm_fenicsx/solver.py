@@ -383,6 +383,7 @@ class ExplicitSolver:
 
         if self.op.name == "structured":
             self.op.set_bulk_viscosity(bv_coefficient)
+            self.fbv_fn = self.op.fbv_fn  # the operator writes the force here
         else:
             n_cells = mesh.topology.index_map(3).size_local
             dofmap = V.dofmap
@@ -392,7 +393,7 @@ class ExplicitSolver:
             grad, vol, area = centre_gradients(V.tabulate_dof_coordinates()[self._cell_dofs])
             self._bv_grad = np.ascontiguousarray(grad)
             self._bv_coeff = bv_coefficient(vol, area)
-        self.fbv_fn = dolfinx.fem.Function(V)
+            self.fbv_fn = dolfinx.fem.Function(V)
         self.fbv_vec = compat.petsc_vector(self.fbv_fn)
         self.f_bv = self.fbv_fn.x.array[: self.n_own]
 
@@ -403,7 +404,6 @@ class ExplicitSolver:
         self.f_ext = self.f_fn.x.array[: self.n_own]
 
         # ---- state and work arrays (allocated once)
-        self.u_vec = compat.petsc_vector(self.u_fn)
         self.u = self.u_fn.x.array[: self.n_own]
         self.Ku = self.op.apply()  # the operator's output buffer, rewritten by every apply
         # the two half-step velocities live in Functions (ghosts for the bulk viscosity) and
@@ -555,7 +555,7 @@ class ExplicitSolver:
             return
         v_fn.x.scatter_forward()
         if self.op.name == "structured":
-            self.op.apply_with_bulk_viscosity(v_fn.x.array, self.fbv_fn)
+            self.op.apply_with_bulk_viscosity(v_fn.x.array)
             return
         self.op.apply()
         self.fbv_fn.x.array[:] = 0.0

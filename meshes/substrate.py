@@ -134,7 +134,7 @@ def build_substrate_mesh(
     y0, y1 = (0.0, width_m / 2) if quarter else (-width_m / 2, width_m / 2)
     lines = []
     for half in (length_m / 2, width_m / 2):
-        if math.isinf(grading_start_m):  # the uniform mesh
+        if math.isinf(grading_start_m):  # uniform; an odd count across the full width is kept
             lo = 0.0 if quarter else -half
             n = max(1, round((half - lo) / h_top_m))
             lines.append(lo + (half - lo) * np.arange(n + 1) / n)
