@@ -89,12 +89,7 @@ class RunSpec:
             "quarter": bool(quarter) if self.model != "sph" else False,
             "t_end_s": self.t_end_s,
             "max_steps": self.max_steps,
-            "case": {
-                k: v
-                for k, v in case.flat().items()
-                if k not in _NOT_PHYSICS
-                and (self.model == "ancm-ga" or not k.startswith("geometry_aware."))
-            },
+            "case": _relevant(self.model, case.flat()),
         }
 
     def cost(self) -> float:
@@ -104,6 +99,18 @@ class RunSpec:
 
 # parameters that change what is printed, not what is computed
 _NOT_PHYSICS = {"run.progress_interval_s", "case.description"}
+# the sections only one model reads
+_MODEL_SECTIONS = {"geometry_aware.": "ancm-ga", "sph.": "sph"}
+
+
+def _relevant(model: str, flat: dict[str, Any]) -> dict[str, Any]:
+    """The case parameters that can change a ``model`` run's result."""
+    return {
+        k: v
+        for k, v in flat.items()
+        if k not in _NOT_PHYSICS
+        and all(model == m or not k.startswith(prefix) for prefix, m in _MODEL_SECTIONS.items())
+    }
 
 
 class RunResult:
@@ -197,6 +204,8 @@ def _finished_status(path: Path, fingerprint: dict[str, Any]) -> str | None:
         spec = json.loads((path / "spec.json").read_text())
     except (OSError, ValueError):
         return None
+    if isinstance(spec.get("case"), dict):  # written before a section became model-only
+        spec["case"] = _relevant(str(spec.get("model")), spec["case"])
     if spec != json.loads(json.dumps(fingerprint)):
         return None
     status = summary.get("status", "")
@@ -209,6 +218,21 @@ def _label_value(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:g}"
     return str(value).replace("/", "_").replace(" ", "_")
+
+
+def _split_overrides(
+    overrides: dict[str, Any],
+) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+    """``{"section.key": v}`` for every run and ``{name: {"section.key": v}}`` per case."""
+    base: dict[str, Any] = {}
+    per_case: dict[str, dict[str, Any]] = {}
+    for key, value in overrides.items():
+        name, sep, rest = key.rpartition(":")
+        if sep and not name:
+            raise CaseError(f"override {key!r}: expected NAME:SECTION.KEY with a case name")
+        target = per_case.setdefault(name, {}) if sep else base
+        target[ALIASES.get(rest, rest)] = value
+    return base, per_case
 
 
 def plan(
@@ -230,7 +254,9 @@ def plan(
         E: Young's moduli [Pa] (shorthand for ``vary={"substrate.youngs_modulus_Pa": E}``).
         vary: ``{"section.key" or alias: values}``; the sweep is their Cartesian product.
             Aliases: ``E``, ``nu``, ``U0``, ``R0``.
-        overrides: ``{"section.key": value}`` applied to every run.
+        overrides: ``{"section.key": value}`` applied to every run, or
+            ``{"name:section.key": value}`` applied only to the case whose ``[case] name`` is
+            ``name`` (on top of the ones for every run). A name no case has is an error.
         models: any of ``"ancm"``, ``"sph"``, ``"ancm-ga"``.
         quarter: the ANCM models on the quarter model (SPH always runs the full model).
         t_end_s, max_steps: short runs.
@@ -247,11 +273,14 @@ def plan(
         if not values:
             raise CaseError(f"sweep parameter {key!r}: no values")
     paths = [case] if isinstance(case, (str, Path)) else list(case)
-    base = {ALIASES.get(k, k): v for k, v in (overrides or {}).items()}
+    base, per_case = _split_overrides(overrides or {})
     specs: list[RunSpec] = []
     short = {v: k for k, v in ALIASES.items()}
+    names_seen = []
     for path in paths:
         name = load_case(path, dict(base))["case"]["name"]
+        names_seen.append(name)
+        own = {**base, **per_case.get(name, {})}
         for combo in itertools.product(*axes.values()) if axes else [()]:
             point = dict(zip(axes, combo, strict=True))
             parts = [f"{short.get(k, k.split('.')[1])}{_label_value(v)}" for k, v in point.items()]
@@ -261,13 +290,19 @@ def plan(
                     label,
                     model,
                     str(path),
-                    {**base, **point},
+                    {**own, **point},
                     quarter if model != "sph" else None,
                     t_end_s,
                     max_steps,
                 )
                 spec.case()  # validates (a clear CaseError now, not mid-sweep)
                 specs.append(spec)
+    unknown = sorted(set(per_case) - set(names_seen))
+    if unknown:
+        raise CaseError(
+            f"overrides for case(s) {unknown}, which the sweep does not have: "
+            f"its cases are {names_seen}"
+        )
     names = [s.name for s in specs]
     if len(set(names)) != len(names):
         raise CaseError(f"two runs of the sweep share a name: {sorted(names)}")

@@ -1,14 +1,16 @@
-"""The paper's parametric study: cases 1-5 with ANCM and the SPH benchmark, figures, table and the
-applicability limit.
+"""The paper's parametric study: cases 1-5 with ANCM, geometry-aware ANCM and the SPH benchmark,
+figures, table and the applicability limit.
 
     mpirun -n 2 .venv/bin/python cases/parametric_study.py --out results/parametric
 
-Runs the 10 simulations (resumable: finished runs are kept), then writes under ``--out``:
+Runs the 15 simulations (resumable: finished runs are kept), then writes under ``--out``:
 ``fig04_force_case1.png``, ``fig05_von_mises_case1.png``, ``fig06_displacement_case1.png``,
-``fig09_force_sph.png``, ``fig10_force_ancm.png``, ``fig11_displacement_sections.png``,
-``fig12_displacement_r1mm.png``, ``limit.png``, ``table.md``, ``table.csv`` and
-``critical.json``. ``--refine N`` adds up to N runs of case 1 at the geometric mean of the two
-moduli that bracket the initial-elevation crossing.
+``fig09_force_sph.png``, ``fig10_force_ancm.png``, ``fig10ga_force_ancm-ga.png``,
+``fig11_displacement_sections.png``, ``fig12_displacement_r1mm.png``, ``limit.png``,
+``limit_ancm-ga.png``, ``table.md``, ``table.csv`` and ``critical.json``.
+``--set case5:sph.dx_m=62.5e-6`` overrides a parameter in the case named ``case5`` only.
+``--refine N`` adds up to N runs of case 1 at the geometric mean of the two moduli that bracket
+the initial-elevation crossing.
 
 Exit codes: 0 done, 2 bad input, 3 some run did not complete (the rest is still written).
 """
@@ -29,7 +31,7 @@ os.environ.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
 
 from mpi4py import MPI  # noqa: E402
 
-from ancm_fenicsx.config import CaseError, parse_override  # noqa: E402
+from ancm_fenicsx.config import CaseError, load_case, parse_override  # noqa: E402
 from ancm_fenicsx.limit import NoCrossingError, critical_modulus  # noqa: E402
 from ancm_fenicsx.solver import TimeStepError  # noqa: E402
 from ancm_fenicsx.sweep import RunResult, SweepError, sweep  # noqa: E402
@@ -124,7 +126,13 @@ def main(argv: list[str] | None = None) -> int:
         help="the ANCM models on the quarter model (symmetric, 4x cheaper; default) or full",
     )
     parser.add_argument("--ranks-per-run", type=int, default=None, metavar="N")
-    parser.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="[CASE:]SECTION.KEY=VALUE",
+        help="override a case parameter, in every case or (with CASE:) in the case so named",
+    )
     parser.add_argument("--t-end", type=float, default=None, metavar="SECONDS")
     parser.add_argument("--max-steps", type=int, default=None, metavar="N")
     parser.add_argument("--recompute", action="store_true", help="rerun finished runs too")
@@ -158,7 +166,9 @@ def main(argv: list[str] | None = None) -> int:
             if E_new is None:
                 break
             say(f"[study] refining: case 1 at E = {E_new:,.0f} Pa")
-            results += sweep(args.cases[0], E=[E_new], overrides=overrides, **kwargs)
+            first = load_case(args.cases[0])["case"]["name"]
+            own = {k: v for k, v in overrides.items() if k.rpartition(":")[0] in ("", first)}
+            results += sweep(args.cases[0], E=[E_new], overrides=own, **kwargs)
     except (CaseError, TimeStepError, SweepError, ValueError) as err:
         say(f"error: {err}", file=sys.stderr)
         return 2

@@ -16,7 +16,7 @@ from ancm_fenicsx.limit import (
     initial_elevation,
     max_depression,
 )
-from ancm_fenicsx.sweep import SweepError, plan, sweep
+from ancm_fenicsx.sweep import SweepError, _finished_status, plan, sweep
 from cases.parametric_study import main as study_main
 from tests.conftest import REPO
 
@@ -117,6 +117,34 @@ def test_plan_names_validates_and_refuses_bad_input():
         sweep(CASE1, E=[1e4], models=["ancm"], out="unused", ranks_per_run=3, comm=MPI.COMM_SELF)
 
 
+@pytest.mark.parametrize(
+    "key, value, case1_dx, case5_dx",
+    [
+        ("case5:sph.dx_m", 1.25e-4, 6.25e-5, 1.25e-4),  # case 5 only
+        ("case1:sph.dx_m", 1.25e-4, 1.25e-4, 6.25e-5),  # case 1 only
+        ("sph.dx_m", 1.25e-4, 1.25e-4, 1.25e-4),  # every case
+    ],
+)
+def test_plan_applies_per_case_overrides_to_that_case_only(key, value, case1_dx, case5_dx):
+    cases = [CASE1, str(REPO / "cases/case5.toml")]
+    specs = plan(cases, models=["sph", "ancm-ga"], overrides={key: value})
+    dx = {s.label: s.case().sph["dx_m"] for s in specs}
+    assert dx == {"case1": case1_dx, "case5": case5_dx}  # the case files hold R0/24 = 62.5 um
+    # a per-case override on top of one for every run wins in its case only
+    both = {"geometry_aware.follower": True, "case5:geometry_aware.follower": False}
+    follower = {
+        s.label: s.case()["geometry_aware"]["follower"]
+        for s in plan(cases, models=["ancm-ga"], overrides=both)
+    }
+    assert follower == {"case1": True, "case5": False}
+
+
+@pytest.mark.parametrize("key", ["case9:sph.dx_m", ":sph.dx_m"])
+def test_plan_refuses_overrides_for_a_case_it_does_not_have(key):
+    with pytest.raises(CaseError, match="case"):
+        plan(CASE1, models=["sph"], overrides={key: 1e-4})
+
+
 # ------------------------------------------------------------------ the study, end to end
 def _study(out, *extra):
     argv = ["--out", str(out), "--cases", CASE1, str(REPO / "cases/case5.toml")]
@@ -179,14 +207,36 @@ def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp
     assert _mtimes(out) == before
 
 
-def test_changed_parameters_are_recomputed(shared_tmp, comm):
-    out = shared_tmp / "changed"
+@pytest.mark.parametrize(
+    "key, value, recomputed",
+    [
+        ("substrate.poisson_ratio", 0.45, True),
+        ("sph.dx_m", 1.25e-4, False),  # only the SPH model reads [sph]
+        ("geometry_aware.follower", False, False),  # only ANCM-GA reads [geometry_aware]
+    ],
+)
+def test_changed_parameters_are_recomputed(shared_tmp, comm, key, value, recomputed):
+    out = shared_tmp / f"changed-{key}"
     kw = dict(models=["ancm"], out=out, quarter=True, max_steps=5, verbose=False, comm=comm)
     (r,) = sweep(CASE1, E=[2e4], overrides=TINY, **kw)
     t0 = (out / r.name / "summary.json").stat().st_mtime_ns
-    (r,) = sweep(CASE1, E=[2e4], overrides={**TINY, "substrate.poisson_ratio": 0.45}, **kw)
-    assert (out / r.name / "summary.json").stat().st_mtime_ns != t0
-    assert r.history["attrs"]["substrate.poisson_ratio"] == 0.45
+    (r,) = sweep(CASE1, E=[2e4], overrides={**TINY, key: value}, **kw)
+    assert ((out / r.name / "summary.json").stat().st_mtime_ns != t0) == recomputed
+    if recomputed:
+        assert r.history["attrs"][key] == value
+
+
+def test_a_spec_written_with_other_models_sections_still_matches(tmp_path):
+    """spec.json files of ANCM runs once held the [sph] and [geometry_aware] keys too."""
+    (spec,) = plan(CASE1, models=["ancm"], overrides=TINY)
+    old = json.loads(json.dumps(spec.fingerprint()))
+    old["case"].update({"sph.dx_m": 1.875e-4, "geometry_aware.follower": True})
+    (tmp_path / "spec.json").write_text(json.dumps(old))
+    (tmp_path / "summary.json").write_text(json.dumps({"complete": True, "status": "complete"}))
+    assert _finished_status(tmp_path, spec.fingerprint()) == "complete"
+    old["case"]["substrate.poisson_ratio"] = 0.45  # a parameter the model reads: rerun
+    (tmp_path / "spec.json").write_text(json.dumps(old))
+    assert _finished_status(tmp_path, spec.fingerprint()) is None
 
 
 def test_runs_on_sub_communicators_equal_runs_one_by_one(shared_tmp, comm):
