@@ -53,6 +53,7 @@ __all__ = [
     "agreement_limit",
     "errors_against",
     "limit_values",
+    "run_setting",
     "table_rows",
     "write_table",
 ]
@@ -63,7 +64,11 @@ PAPER_CRITICAL_E_PA = 10_000.0
 
 
 def _label(r: RunResult) -> str:
-    return f"{r.spec.label} (E = {r.youngs_modulus_Pa:,.0f} Pa)"
+    text = f"{r.spec.label} (E = {r.youngs_modulus_Pa:,.0f} Pa)"
+    if r.model != "ancm":  # the SPH spacing, the geometry-aware parts switched off
+        extra = [p for p in run_setting(r).split(", ") if not p.startswith("dt")]
+        text += "".join(f", {p}" for p in extra)
+    return text
 
 
 def fig_force_case1(ancm: RunResult, sph: RunResult | None, path: str | Path) -> Path:
@@ -307,6 +312,7 @@ def table_rows(
                     "case": r.spec.label,
                     "E_Pa": r.youngs_modulus_Pa,
                     "model": r.model.upper(),
+                    "setting": run_setting(r),
                     "peak_force_N": peak,
                     "peak_force_time_ms": (t_peak - t0) * 1e3,
                     "peak_force_raw_N": s["peak_applied_force_N"],
@@ -324,6 +330,23 @@ def table_rows(
                 }
             )
     return rows
+
+
+def run_setting(result: RunResult) -> str:
+    """What distinguishes a run of the table beyond its case: the FE step, the SPH spacing in
+    droplet radii, and the geometry-aware parts switched off."""
+    case = result.spec.case()
+    dt = case.run["dt_s"]
+    parts = [f"dt {dt * 1e6:g} us" if dt > 0 else "dt auto"]
+    if result.model == "sph":
+        R0, dx = case.droplet["radius_m"], case.sph["dx_m"]
+        parts.append(f"dx R0/{R0 / dx:.3g}" if dx > 0 else "dx R0/24")
+    if result.model == "ancm-ga":
+        ga = case["geometry_aware"]
+        parts += [f"{k.replace('_', ' ')} off" for k in ("follower", "momentum_bound") if not ga[k]]
+        if ga["arrival"] != "wetted-mean":
+            parts.append(f"arrival {ga['arrival']}")
+    return ", ".join(parts)
 
 
 def agreement_limit(rows: list[dict[str, Any]], model: str, tol: float = 0.10) -> float | None:
@@ -346,6 +369,7 @@ _HEAD = {
     "case": ("case", "{}"),
     "E_Pa": ("E [Pa]", "{:,.0f}"),
     "model": ("model", "{}"),
+    "setting": ("setting", "{}"),
     "peak_force_N": ("peak F [N]", "{:.4f}"),
     "peak_force_time_ms": ("at [ms]", "{:.3f}"),
     "peak_force_raw_N": ("raw peak [N]", "{:.4f}"),
@@ -386,7 +410,8 @@ def write_table(rows: list[dict[str, Any]], out_dir: str | Path) -> tuple[Path, 
         "beside it). Times since first contact. r = 1.0 mm probe: u_z > 0 is a depression; the "
         "initial elevation is the largest elevation before the first depression. Errors vs SPH: "
         "(F_peak - F_peak,SPH) / F_peak,SPH and ||u - u_SPH||_2 / ||u_SPH||_2 of the r = 1.0 mm "
-        "history since contact.\n"
+        "history since contact. Setting: the FE step, the SPH particle spacing and the "
+        "geometry-aware parts switched off.\n"
     )
     md_path.write_text("\n".join(lines) + "\n" + note)
     return csv_path, md_path
