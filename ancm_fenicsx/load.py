@@ -319,6 +319,11 @@ class TabulatedLoad(PressureLoad):
         self.end_time_s = float(self.t_s[-1])
         self._row = np.zeros(nr)
         self._row2 = np.zeros(nr)
+        # per time row, the radius beyond which the interpolated pressure is zero: the node
+        # after the last non-zero sample (0 for an all-zero row)
+        nonzero = self.p_Pa != 0.0
+        last = np.where(nonzero.any(axis=1), nr - 1 - np.argmax(nonzero[:, ::-1], axis=1), -1)
+        self._row_support_m = np.where(last < 0, 0.0, self.r_m[np.minimum(last + 1, nr - 1)])
 
     @classmethod
     def from_file(cls, path: str | Path) -> TabulatedLoad:
@@ -361,7 +366,17 @@ class TabulatedLoad(PressureLoad):
         return out
 
     def support_radius_m(self, t_s):
-        return float(self.r_m[-1])
+        if t_s < self.t_s[0] or t_s > self.t_s[-1]:
+            return 0.0
+        k = min(int(np.searchsorted(self.t_s, t_s, side="right")) - 1, self.t_s.size - 2)
+        w = (t_s - self.t_s[k]) / (self.t_s[k + 1] - self.t_s[k])  # as in pressure_Pa
+        rows = self._row_support_m[k : k + 2][[w < 1.0, w > 0.0]]
+        return float(rows.max())
+
+    def max_support_radius_m(self, t_end_s: float) -> float:
+        # every row that can weigh on [t_first, t_end_s]: those up to t_end_s and the next one
+        n = int(np.searchsorted(self.t_s, t_end_s, side="right")) + 1
+        return float(self._row_support_m[: min(n, self.t_s.size)].max(initial=0.0))
 
 
 @numba.njit(cache=True)

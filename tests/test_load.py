@@ -104,6 +104,27 @@ def test_table_reproduces_analytical(tmp_path, suffix):
     assert table.pressure_Pa(r_m, 2e-3).max() == 0.0
 
 
+def test_table_support_follows_its_non_zero_samples():
+    load = AnalyticalLoad(**TABLE1, end_time_nondim=END_NONDIM)
+    t_s = np.linspace(0.0, 1.6e-3, 161)  # past the end: zero rows
+    r_m = np.linspace(0.0, 4e-3, 801)
+    dr = r_m[1]
+    p = np.array([load.pressure_Pa(r_m, float(t)) for t in t_s])
+    table = TabulatedLoad(t_s, r_m, p)
+    for t in (0.2e-3, 0.6e-3, 1.2e-3):  # at the nodes: r_max rounded up to the next node + 1
+        k = int(np.argmin(np.abs(t_s - t)))
+        exact = load.support_radius_m(float(t_s[k]))
+        assert exact <= table.support_radius_m(float(t_s[k])) <= exact + 2 * dr
+    # beyond the support the interpolated pressure is zero, between nodes too
+    t = 0.655e-3
+    beyond = r_m[r_m > table.support_radius_m(t)]
+    assert beyond.size and not table.pressure_Pa(beyond, t).any()
+    assert table.support_radius_m(-1e-6) == table.support_radius_m(2e-3) == 0.0
+    assert table.max_support_radius_m(1.6e-3) == pytest.approx(
+        load.max_support_radius_m(1.6e-3), abs=2 * dr
+    )
+
+
 def test_table_rejects_bad_files(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("time,radius,p\n0,0,1\n")
