@@ -57,14 +57,26 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, str]]] = {
     },
     "load": {
         "model": (str, "analytical", "'analytical' (eqs. 2-3) or 'table'"),
-        "end_time_nondim": (float, math.inf, "load end time in units of R0/U0"),
+        # the paper (section 3.1): case 1's analytical force "vanishes at 1.39 ms";
+        # 1.39 ms / (R0/U0 = 0.75 ms) = 1.8533 R0/U0, so the end scales with R0/U0
+        "end_time_nondim": (
+            float,
+            1.39e-3 / 0.75e-3,
+            "load end time in units of R0/U0 (inf for no end; default the paper's 1.39 ms "
+            "in case 1)",
+        ),
         "end_time_s": (float, math.nan, "load end time [s]; overrides end_time_nondim"),
         "table_path": (str, "", "CSV or HDF5 pressure table (model = 'table')"),
         "quadrature_degree": (int, 4, "face quadrature degree for the traction"),
     },
     "run": {
         "end_time_s": (float, _REQUIRED, "simulated time [s]"),
-        "output_times_s": (list, [], "times of the ParaView field outputs [s]"),
+        # the paper's Fig. 5; those after [run] end_time_s are left out when defaulted
+        "output_times_s": (
+            list,
+            [120e-6, 240e-6, 360e-6, 480e-6, 590e-6],
+            "times of the ParaView field outputs [s] (default: the paper's Fig. 5 times)",
+        ),
         "probe_radii_m": (list, [0.0, 0.5e-3, 1.0e-3, 1.5e-3, 2.0e-3], "probe radii [m]"),
         "dt_s": (float, 0.0, "time step [s]; 0 = dt_safety x the stable step"),
         "dt_safety": (float, 0.9, "fraction of the stable step used when dt_s = 0"),
@@ -210,6 +222,13 @@ def validate_case(raw: dict[str, Any], source: str = "<case>") -> Case:
             else:
                 values[key] = copy.deepcopy(default)
         sections[section] = values
+    if "output_times_s" not in raw.get("run", {}) and isinstance(
+        sections["run"]["end_time_s"], float
+    ):  # the default times, within the run
+        end = sections["run"]["end_time_s"]
+        sections["run"]["output_times_s"] = [
+            t for t in sections["run"]["output_times_s"] if t <= end
+        ]
     case = Case(source, sections)
     _check_physics(case)
     return case
