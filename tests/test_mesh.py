@@ -20,6 +20,37 @@ from .conftest import REPO
 from .test_operator import GEL, pseudo_random
 
 
+def test_paper_mesh_sizes_layers_and_tags(comm):
+    """The paper's block (section 2.2) as the quarter model: 15 x 15 x 4.5 mm, 125 um at the
+    impact face graded to at most 200 um at the bottom; every boundary tagged once."""
+    from meshes.substrate import FACET_TAGS, layer_heights
+
+    L, W, H, h_top, h_bottom = 15e-3, 15e-3, 4.5e-3, 125e-6, 200e-6
+    mesh, tags, info = build_substrate_mesh(comm, L, W, H, h_top, h_bottom, quarter=True)
+    dz = np.asarray(info.layer_heights_m)
+    assert dz[0] == pytest.approx(h_top, rel=1e-12) and dz.max() <= h_bottom
+    assert np.all(np.diff(dz) > 0) and dz.sum() == pytest.approx(H, rel=1e-12)
+    np.testing.assert_allclose(dz, layer_heights(H, h_top, h_bottom), rtol=1e-12)
+    assert (info.nx, info.ny, info.nz) == (60, 60, 28)
+    assert info.n_cells_global == 100_800  # the full model: 4 x = 403,200 hexahedra
+    n_local = mesh.topology.index_map(3).size_local
+    assert comm.allreduce(n_local, MPI.SUM) == info.n_cells_global
+    ds = ufl.Measure("ds", domain=mesh, subdomain_data=tags)
+    one = dolfinx.fem.Constant(mesh, 1.0)
+    expected = {
+        "impact": L / 2 * W / 2,
+        "bottom": L / 2 * W / 2,
+        "side": (L / 2 + W / 2) * H,  # x = L/2 and y = W/2
+        "symmetry_x": W / 2 * H,
+        "symmetry_y": L / 2 * H,
+    }
+    total = dolfinx.fem.assemble_scalar(dolfinx.fem.form(one * ds))
+    assert comm.allreduce(total, MPI.SUM) == pytest.approx(sum(expected.values()), rel=1e-12)
+    for name, area in expected.items():
+        got = dolfinx.fem.assemble_scalar(dolfinx.fem.form(one * ds(FACET_TAGS[name])))
+        assert comm.allreduce(got, MPI.SUM) == pytest.approx(area, rel=1e-12), name
+
+
 @pytest.mark.parametrize("start_m", [3.5e-3, 5.0e-3, 6.9e-3])
 @pytest.mark.parametrize("ratio, h_max_m", [(1.2, 0.0), (1.1, 0.0), (1.3, 0.5e-3)])
 def test_graded_lines(start_m, ratio, h_max_m):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import signal
 
 import h5py
@@ -42,20 +43,34 @@ DATASETS = {
 
 
 @pytest.mark.parametrize("quarter", [False, True])
-def test_case1_writes_all_outputs(shared_tmp, quarter):
+def test_case1_writes_all_outputs(shared_tmp, quarter, capsys, comm):
     out = shared_tmp / ("quarter" if quarter else "full")
     argv = [str(REPO / "cases/case1.toml"), "--out", str(out), "--t-end", "1e-4"]
     argv += ["--quarter"] if quarter else []
     for item in COARSE:
         argv += ["--set", item]
     assert run_case_main(argv) == 0
+    printed = capsys.readouterr().out
+    if comm.rank == 0:  # counts, then progress lines: step, simulated time, wall time, ETA
+        assert "hexahedra" in printed and "dofs on" in printed
+        assert re.search(r"step +\d+/\d+ +t = +[\d.]+ ms +wall +[\d.]+ s +ETA +[\d.]+ s", printed)
+    else:
+        assert printed == ""  # rank 0 alone prints
+    case = load_case(REPO / "cases/case1.toml", COARSE)
     with h5py.File(out / "history.h5", "r") as f:
         for name, unit in DATASETS.items():
             assert name in f and f[name].attrs["units"] == unit
         n = f["time"].shape[0]
         assert n > 10 and f["probes/uz"].shape == (n, 5)
         assert f.attrs["complete"] and f.attrs["status"] == "complete"
-        assert f.attrs["substrate.youngs_modulus_Pa"] == 47400.0
+        for key, value in case.flat().items():  # every case parameter
+            stored = f.attrs[key]
+            if isinstance(value, float) and math.isnan(value):
+                assert math.isnan(stored)
+            elif isinstance(value, list):
+                np.testing.assert_array_equal(stored, value)
+            else:
+                assert stored == value, key
         assert f.attrs["model"] == "ancm" and f.attrs["quarter"] == quarter
         for key in ("ranks", "package_version", "dolfinx_version", "dt_s"):
             assert key in f.attrs
@@ -80,9 +95,72 @@ def test_case1_writes_all_outputs(shared_tmp, quarter):
     ):
         assert key in summary
     assert len(summary["probes"]) == 5 and summary["energy_balance_error"] < 1e-10
+    for key in ("peak_applied_force_time_s", "peak_surface_force_time_s"):
+        assert 0 < summary[key] <= t[-1]
+    for probe, radius in zip(summary["probes"], case.run["probe_radii_m"], strict=True):
+        assert probe["radius_m"] == radius
+        for key in ("max_depression", "max_elevation"):
+            assert probe[f"{key}_m"] >= 0 and 0 <= probe[f"{key}_time_s"] <= t[-1]
+    assert summary["probes"][0]["max_depression_m"] == pytest.approx(uz0.max(), rel=1e-12)
     xdmf = (out / "fields.xdmf").read_text()
     assert "displacement" in xdmf and "von_mises" in xdmf and (out / "fields.h5").exists()
     assert len(summary["field_output_times_s"]) == 2
+
+
+@pytest.mark.parametrize("model", ["ancm", "ancm-ga"])
+def test_max_steps_and_model_options(shared_tmp, model):
+    out = shared_tmp / f"steps-{model}"
+    argv = [str(REPO / "cases/case1.toml"), "--model", model, "--out", str(out)]
+    argv += ["--quarter", "--t-end", "1e-4", "--max-steps", "7", "--quiet"]
+    for item in COARSE:
+        argv += ["--set", item]
+    assert run_case_main(argv) == 0
+    with h5py.File(out / "history.h5", "r") as f:
+        assert f.attrs["model"] == model
+        assert f["time"].shape[0] == 8  # t = 0 and 7 steps
+    assert json.loads((out / "summary.json").read_text())["n_steps"] == 7
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".h5"])
+def test_tabulated_load_runs_like_the_analytical_one(shared_tmp, comm, suffix):
+    """A case with ``[load] model = "table"`` fed eq. (2)'s own table, a path relative to the
+    case file, gives the analytical run's forces and displacements."""
+    from ancm_fenicsx.ancm import build_load
+    from ancm_fenicsx.load import write_table
+
+    dt, t_end = 1.0e-6, 1.0e-4
+    base = [*COARSE, f"run.dt_s={dt!r}", f"run.end_time_s={t_end!r}"]
+    analytical = load_case(REPO / "cases/case1.toml", base)
+    case_path = shared_tmp / f"table{suffix[1:]}.toml"
+    if comm.rank == 0:  # the case file and its table side by side
+        case_path.write_text((REPO / "cases/case1.toml").read_text())
+        # time nodes at the step times (exact in t); dr = 5 um in r
+        t_nodes = np.arange(0.0, t_end + 3 * dt, dt)
+        write_table(
+            build_load(analytical), t_nodes, np.linspace(0, 3e-3, 601), shared_tmp / f"p{suffix}"
+        )
+    comm.Barrier()
+    tabulated = load_case(case_path, [*base, "load.model=table", f"load.table_path=p{suffix}"])
+    runs = {}
+    for name, case in (("analytical", analytical), ("table", tabulated)):
+        out = shared_tmp / f"{name}{suffix}"
+        run_ancm(case, out, comm, quarter=True, t_end_s=t_end, verbose=False)
+        with h5py.File(out / "history.h5", "r") as f:
+            runs[name] = {k: f[k][()] for k in ("time", "force/applied", "probes/uz")}
+    a, b = runs["analytical"], runs["table"]
+    np.testing.assert_array_equal(a["time"], b["time"])
+    # Eq. (2) jumps (integrably singular) at the front r_max. Away from it the two loads agree
+    # to the r-interpolation error; a quadrature point within one 5 um cell of the front gets
+    # the table's linear ramp instead, and on this coarse face (375 um quads) one point carries
+    # 10-35 % of the force on the step the front crosses it. So most steps agree closely
+    # (measured: 85 % within 1e-3 F_max), and the impulse and the displacements, which
+    # integrate those spikes, agree to 0.06 % and 0.5-2.5 % (the centre, the shallowest
+    # history early on, is the worst).
+    fa, fb = a["force/applied"], b["force/applied"]
+    assert np.mean(np.abs(fb - fa) <= 1e-3 * np.abs(fa).max()) > 0.8
+    assert np.sum(fb) * dt == pytest.approx(np.sum(fa) * dt, rel=1e-2)
+    uz_a, uz_b = a["probes/uz"], b["probes/uz"]
+    np.testing.assert_array_less(np.abs(uz_b - uz_a).max(0), 0.05 * np.abs(uz_a).max(0))
 
 
 def test_bad_case_file_exits_with_its_error(shared_tmp, capsys, comm):
@@ -140,6 +218,27 @@ def test_interrupted_run_is_marked_incomplete(shared_tmp, monkeypatch, comm):
         assert not f.attrs["complete"] and f.attrs["status"] == "interrupted"
         assert f["time"].shape[0] == 21
     assert json.loads((out / "summary.json").read_text())["complete"] is False
+
+
+def test_energy_blow_up_stops_the_run_naming_the_step(shared_tmp, monkeypatch, comm):
+    # a step 1.3 x above the stable limit, let through: the highest mode grows ~4.5x per step
+    monkeypatch.setattr(solver_module.ExplicitSolver, "check_time_step", lambda self, dt: None)
+    case = load_case(REPO / "cases/case1.toml", COARSE)
+    from ancm_fenicsx.ancm import build_solver
+
+    solver, _ = build_solver(case, comm, False, None)
+    dt = 1.3 * solver.stable.limit_s
+    out = shared_tmp / "blow-up"
+    overridden = load_case(REPO / "cases/case1.toml", [*COARSE, f"run.dt_s={dt!r}"])
+    with pytest.raises(
+        RunInterrupted,
+        match=r"blow-up at step \d+ .*unstable time step|"
+        r"displacement blow-up at step \d+",
+    ):
+        run_ancm(overridden, out, comm, t_end_s=1e-4, verbose=False)
+    with h5py.File(out / "history.h5", "r") as f:
+        assert f.attrs["status"] == "blow-up" and not f.attrs["complete"]
+        assert np.all(np.isfinite(f["energy/strain"][()]))  # stopped before any overflow
 
 
 def test_nan_stops_the_run_naming_the_step(shared_tmp, monkeypatch, comm):
