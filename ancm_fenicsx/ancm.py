@@ -173,7 +173,9 @@ def run_ancm(
 
     With ``coupler_factory`` (the SPH benchmark, :mod:`ancm_fenicsx.sph_coupled`) the load is
     switched off and the coupler supplies the contact forces every step instead; it may add
-    history series and outputs of its own.
+    history series and outputs of its own. It is called as ``coupler_factory(case, solver, out,
+    say, load)``, with ``load`` the case's pressure load, checked to stay on the face until
+    ``t_end_s``.
 
     Args:
         case: a validated case.
@@ -241,7 +243,7 @@ def run_ancm(
         sign_convention="z points into the substrate; positive u_z is a depression",
         case_file=str(case.source),
     )
-    coupler = coupler_factory(case, solver, out, say) if coupler_factory else None
+    coupler = coupler_factory(case, solver, out, say, load) if coupler_factory else None
     if coupler is not None:
         attrs.update(coupler.attributes())
     history = (

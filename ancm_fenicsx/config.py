@@ -222,13 +222,9 @@ def validate_case(raw: dict[str, Any], source: str = "<case>") -> Case:
             else:
                 values[key] = copy.deepcopy(default)
         sections[section] = values
-    if "output_times_s" not in raw.get("run", {}) and isinstance(
-        sections["run"]["end_time_s"], float
-    ):  # the default times, within the run
-        end = sections["run"]["end_time_s"]
-        sections["run"]["output_times_s"] = [
-            t for t in sections["run"]["output_times_s"] if t <= end
-        ]
+    run = sections["run"]
+    if "output_times_s" not in raw.get("run", {}):  # the default times, within the run
+        run["output_times_s"] = [t for t in run["output_times_s"] if t <= run["end_time_s"]]
     case = Case(source, sections)
     _check_physics(case)
     return case

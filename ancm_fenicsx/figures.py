@@ -64,11 +64,8 @@ PAPER_CRITICAL_E_PA = 10_000.0
 
 
 def _label(r: RunResult) -> str:
-    text = f"{r.spec.label} (E = {r.youngs_modulus_Pa:,.0f} Pa)"
-    if r.model != "ancm":  # the SPH spacing, the geometry-aware parts switched off
-        extra = [p for p in run_setting(r).split(", ") if not p.startswith("dt")]
-        text += "".join(f", {p}" for p in extra)
-    return text
+    extra = run_setting(r, time_step=False)  # the SPH spacing, geometry-aware parts off
+    return f"{r.spec.label} (E = {r.youngs_modulus_Pa:,.0f} Pa)" + (f", {extra}" if extra else "")
 
 
 def fig_force_case1(ancm: RunResult, sph: RunResult | None, path: str | Path) -> Path:
@@ -332,12 +329,12 @@ def table_rows(
     return rows
 
 
-def run_setting(result: RunResult) -> str:
-    """What distinguishes a run of the table beyond its case: the FE step, the SPH spacing in
-    droplet radii, and the geometry-aware parts switched off."""
+def run_setting(result: RunResult, time_step: bool = True) -> str:
+    """What distinguishes a run of the table beyond its case: the FE step (if ``time_step``),
+    the SPH spacing in droplet radii, and the geometry-aware parts switched off."""
     case = result.spec.case()
     dt = case.run["dt_s"]
-    parts = [f"dt {dt * 1e6:g} us" if dt > 0 else "dt auto"]
+    parts = [f"dt {dt * 1e6:g} us" if dt > 0 else "dt auto"] if time_step else []
     if result.model == "sph":
         R0, dx = case.droplet["radius_m"], case.sph["dx_m"]
         parts.append(f"dx R0/{R0 / dx:.3g}" if dx > 0 else "dx R0/24")

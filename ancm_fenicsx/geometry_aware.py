@@ -31,7 +31,6 @@ Runs through :func:`ancm_fenicsx.ancm.run_ancm`'s coupler hook, with the same ou
 
 from __future__ import annotations
 
-import functools
 import math
 from pathlib import Path
 from typing import Any
@@ -44,7 +43,7 @@ from petsc4py import PETSc
 
 from . import compat
 from .config import Case, CaseError
-from .load import AnalyticalLoad
+from .load import AnalyticalLoad, PressureLoad
 from .solver import face_gauss_rule, impact_faces
 
 __all__ = ["GeometryAwareLoad", "droplet_momentum_kg_m_s", "run_ancm_ga"]
@@ -117,10 +116,7 @@ def _scatter_follower(nodes, shape, wq, pressure, area, depression, out):
 class GeometryAwareLoad:
     """The coupler of :func:`run_ancm_ga`: nodal forces of the load on the deformed face."""
 
-    def __init__(self, case: Case, solver, out: Path, say, t_end_s: float | None = None):
-        from .ancm import build_load
-
-        load = build_load(case, t_end_s)  # checked to stay on the face until the run's end
+    def __init__(self, case: Case, solver, out: Path, say, load: PressureLoad):
         if not isinstance(load, AnalyticalLoad):
             raise CaseError(f"{case.source}: ancm-ga needs [load] model = 'analytical'")
         opts = case["geometry_aware"]
@@ -261,5 +257,6 @@ def run_ancm_ga(case: Case, out_dir, comm: MPI.Comm = MPI.COMM_WORLD, **kwargs) 
     """Run a case with the geometry-aware ANCM load (same outputs as ANCM)."""
     from .ancm import run_ancm
 
-    factory = functools.partial(GeometryAwareLoad, t_end_s=kwargs.get("t_end_s"))
-    return run_ancm(case, out_dir, comm, model_name="ancm-ga", coupler_factory=factory, **kwargs)
+    return run_ancm(
+        case, out_dir, comm, model_name="ancm-ga", coupler_factory=GeometryAwareLoad, **kwargs
+    )

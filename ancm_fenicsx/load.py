@@ -349,6 +349,11 @@ class TabulatedLoad(PressureLoad):
         order = np.lexsort((rows[:, 1], rows[:, 0]))
         return cls(t, r, rows[order, 2].reshape(t.size, r.size))
 
+    def _bracket(self, t_s: float) -> tuple[int, float]:
+        """The time row k with t_k <= t_s <= t_{k+1}, and the weight of row k + 1."""
+        k = min(int(np.searchsorted(self.t_s, t_s, side="right")) - 1, self.t_s.size - 2)
+        return k, (t_s - self.t_s[k]) / (self.t_s[k + 1] - self.t_s[k])
+
     def pressure_Pa(self, r_m, t_s, out=None):
         r_m = np.ascontiguousarray(r_m, dtype=float).ravel()
         if out is None:
@@ -356,8 +361,7 @@ class TabulatedLoad(PressureLoad):
         if t_s < self.t_s[0] or t_s > self.t_s[-1]:
             out[:] = 0.0
             return out
-        k = min(int(np.searchsorted(self.t_s, t_s, side="right")) - 1, self.t_s.size - 2)
-        w = (t_s - self.t_s[k]) / (self.t_s[k + 1] - self.t_s[k])
+        k, w = self._bracket(t_s)
         row = self._row
         np.multiply(self.p_Pa[k], 1.0 - w, out=row)
         np.multiply(self.p_Pa[k + 1], w, out=self._row2)
@@ -368,8 +372,7 @@ class TabulatedLoad(PressureLoad):
     def support_radius_m(self, t_s):
         if t_s < self.t_s[0] or t_s > self.t_s[-1]:
             return 0.0
-        k = min(int(np.searchsorted(self.t_s, t_s, side="right")) - 1, self.t_s.size - 2)
-        w = (t_s - self.t_s[k]) / (self.t_s[k + 1] - self.t_s[k])  # as in pressure_Pa
+        k, w = self._bracket(t_s)
         rows = self._row_support_m[k : k + 2][[w < 1.0, w > 0.0]]
         return float(rows.max())
 

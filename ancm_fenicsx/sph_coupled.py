@@ -36,7 +36,8 @@ __all__ = ["SPHCoupler", "run_sph"]
 class SPHCoupler:
     """Face exchange, droplet sub-cycling and droplet outputs for one coupled run."""
 
-    def __init__(self, case: Case, solver, out: Path, say):
+    def __init__(self, case: Case, solver, out: Path, say, load=None):
+        # ``load`` (the analytical one) is not applied: the droplet's particles load the face
         from sph import DropletSolver, SPHParameters, quad_normals
         from sph.coupling import SurfaceCoupling
 

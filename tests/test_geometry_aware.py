@@ -38,7 +38,7 @@ def _plain_force(solver, load, t_s):
 
 
 def _coupler(case, solver, t_s):
-    ga = GeometryAwareLoad(case, solver, None, lambda *a, **k: None)
+    ga = GeometryAwareLoad(case, solver, None, lambda *a, **k: None, build_load(case))
     solver.t_s = t_s
     return ga
 
