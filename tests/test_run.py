@@ -230,11 +230,8 @@ def test_energy_blow_up_stops_the_run_naming_the_step(shared_tmp, monkeypatch, c
     dt = 1.3 * solver.stable.limit_s
     out = shared_tmp / "blow-up"
     overridden = load_case(REPO / "cases/case1.toml", [*COARSE, f"run.dt_s={dt!r}"])
-    with pytest.raises(
-        RunInterrupted,
-        match=r"blow-up at step \d+ .*unstable time step|"
-        r"displacement blow-up at step \d+",
-    ):
+    # measured: the energy guard fires at step 18, before the displacement guard would
+    with pytest.raises(RunInterrupted, match=r"energy blow-up at step \d+ .*unstable time step"):
         run_ancm(overridden, out, comm, t_end_s=1e-4, verbose=False)
     with h5py.File(out / "history.h5", "r") as f:
         assert f.attrs["status"] == "blow-up" and not f.attrs["complete"]
