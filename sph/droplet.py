@@ -1,6 +1,10 @@
 """Initial particle set of a spherical droplet (and of a cubic block, for tests).
 
-The droplet is the set of the points of the cubic lattice ``(i + 1/2, j + 1/2, k + 1/2) dx``
+Two distributions, by name (:data:`DISTRIBUTIONS`): ``"packed"`` (:func:`make_packed_droplet`,
+concentric shells relaxed to a uniform kernel sum, :mod:`sph.packing`) and ``"lattice"``
+(:func:`make_droplet`, described here).
+
+The lattice droplet is the set of the points of the cubic lattice ``(i + 1/2, j + 1/2, k + 1/2) dx``
 (relative to the droplet centre, integers ``i, j, k``) with ``|x - centre| < R0``: the set is
 symmetric under the reflections ``x -> -x``, ``y -> -y``, ``z -> -z`` and the swaps of axes.
 Each particle carries the mass ``rho0 dx^3`` and the density ``rho0``, so the initial
@@ -28,7 +32,10 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["ParticleSet", "make_droplet", "make_block"]
+__all__ = ["DISTRIBUTIONS", "ParticleSet", "make_droplet", "make_packed_droplet", "make_block"]
+
+#: the initial particle distributions of a droplet, by name
+DISTRIBUTIONS = ("packed", "lattice")
 
 
 @dataclass
@@ -95,6 +102,50 @@ def make_droplet(
     mass = np.full(npart, density_kg_m3 * dx_m**3)
     rho = np.full(npart, float(density_kg_m3))
     return ParticleSet(np.ascontiguousarray(x), v, mass, rho, center)
+
+
+def make_packed_droplet(
+    radius_m: float,
+    dx_m: float,
+    speed_m_s: float,
+    density_kg_m3: float,
+    gap_m: float | None = None,
+    smoothing_ratio: float = 1.3,
+) -> ParticleSet:
+    """A packed sphere of radius ``R0`` (:func:`sph.packing.packed_offsets`) above ``z = 0``.
+
+    Placed like :func:`make_droplet`: the lowest particle sits at ``z = -gap`` (default
+    ``gap = dx``), the centre on the z-axis. Every particle carries the mass
+    ``rho0 (4/3) pi R0^3 / N`` (the droplet's mass is exact) and the density ``rho0``; all move
+    at ``U0`` along ``+z``.
+
+    Args:
+        radius_m: Droplet radius ``R0`` (m).
+        dx_m: Particle spacing (m).
+        speed_m_s: Impact speed ``U0`` (m/s).
+        density_kg_m3: Liquid reference density ``rho0`` (kg/m^3).
+        gap_m: Distance from the lowest particle to the face (m), default ``dx``.
+        smoothing_ratio: ``h / dx`` the packing is relaxed for.
+
+    Returns:
+        The :class:`ParticleSet`.
+    """
+    from .packing import packed_offsets
+
+    if radius_m <= 0.0 or dx_m <= 0.0:
+        raise ValueError("radius_m and dx_m must be positive")
+    if dx_m > radius_m / 2.0:
+        raise ValueError("a packed droplet needs dx_m <= radius_m / 2")
+    gap = dx_m if gap_m is None else float(gap_m)
+    offsets, _ = packed_offsets(radius_m, dx_m, smoothing_ratio)
+    center = np.array([0.0, 0.0, -gap - float(offsets[:, 2].max())])
+    x = np.ascontiguousarray(offsets + center)
+    npart = x.shape[0]
+    v = np.zeros((npart, 3))
+    v[:, 2] = speed_m_s
+    mass = np.full(npart, density_kg_m3 * (4.0 / 3.0) * math.pi * radius_m**3 / npart)
+    rho = np.full(npart, float(density_kg_m3))
+    return ParticleSet(x, v, mass, rho, center)
 
 
 def make_block(

@@ -1,4 +1,4 @@
-r"""Weakly-compressible SPH equations (pair terms and the fused particle loop).
+r"""Weakly-compressible SPH equations (pair terms and the two fused particle loops).
 
 Notation: particle ``i`` and its neighbour ``j``, ``x_ij = x_i - x_j``, ``v_ij = v_i - v_j``,
 ``r = |x_ij|``, ``grad_i W_ij`` the Wendland C2 gradient (:mod:`sph.kernel`), ``m`` mass,
@@ -6,13 +6,19 @@ Notation: particle ``i`` and its neighbour ``j``, ``x_ij = x_i - x_j``, ``v_ij =
 ``h`` the smoothing length, ``c0`` the numerical sound speed and ``eta^2 = 0.01 h^2``.
 
 Each pair term is its own ``njit`` function (PySPH-style "equations"); they are fused into two
-loops over particles, :func:`continuity_rates` (density rate) and :func:`momentum_rates`
-(acceleration), both over the Verlet lists of :func:`sph.nnps.neighbour_lists`, with the
-kernel gradient of :func:`sph.kernel.wendland_c2_gradient_factor_hoisted`. The compiled loops
-take their arguments grouped in three numba structs (:mod:`sph._structs`):
-:class:`ParticleArrays`, :class:`NeighbourLists` and :class:`FluidConstants`. There are
-two passes because the time integrator (:mod:`sph.integrator`) updates the density with the
-new half-step velocity before the pressure force is evaluated. In each loop a particle's
+loops over particles, :func:`continuity_pass` (density rate) and :func:`momentum_pass`
+(acceleration), with the kernel gradient of
+:func:`sph.kernel.wendland_c2_gradient_factor_hoisted`. There are two passes because the time
+integrator (:mod:`sph.integrator`) updates the density with the new half-step velocity before
+the pressure force is evaluated; both are at the same positions, so the first pass walks the
+Verlet lists (:class:`sph.nnps.VerletLists`, radius ``2h`` plus a skin), keeps the pairs
+within ``2h`` and their kernel factors (:class:`PairLists`), and the second pass reads those
+instead of evaluating the kernel again. The compiled loops take their arguments grouped in
+numba structs (:mod:`sph._structs`): :class:`ParticleArrays`, :class:`NeighbourLists`,
+:class:`PairLists` and :class:`FluidConstants`; they allocate nothing (the per-particle
+factors ``m / rho``, ``p / rho^2`` and ``1 / rho`` come from :func:`volumes_into` and
+:func:`momentum_factors_into`). :func:`continuity_rates`, :func:`momentum_rates` and
+:func:`fluid_rates` are allocating wrappers for tests and tools. In each loop a particle's
 sums are accumulated by the thread that owns the particle, in a fixed neighbour order (no
 atomics, no reductions), so results are bitwise independent of the number of threads. No
 ``fastmath``.
@@ -50,16 +56,24 @@ from .nnps import build_cell_list, neighbour_lists
 __all__ = [
     "ParticleArrays",
     "NeighbourLists",
+    "PairLists",
     "FluidConstants",
+    "pair_lists",
     "continuity_pair",
     "delta_sph_pair",
     "pressure_pair",
     "morris_viscosity_pair",
     "artificial_viscosity_pair",
+    "volumes_into",
+    "momentum_factors_into",
+    "continuity_pass",
+    "momentum_pass",
+    "fluid_constants",
     "continuity_rates",
     "momentum_rates",
     "fluid_rates",
     "pressures",
+    "pressures_into",
 ]
 
 
@@ -113,6 +127,35 @@ class NeighbourLists(structref.StructRefProxy):
 
 
 define_struct(NeighbourLists, _NeighbourListsType, ("nbr", "count"))
+
+
+class _PairListsType(StructType):
+    pass
+
+
+class PairLists(structref.StructRefProxy):
+    """The neighbours within ``2h`` of each particle and their kernel-gradient factors.
+
+    Written by :func:`continuity_pass` (the first pass of a step) and read by
+    :func:`momentum_pass` (the second, at the same positions), so the second pass neither
+    evaluates the kernel again nor visits the skin's pairs. A numba struct, built positionally.
+
+    Args:
+        j: Neighbour ``t`` of particle ``k`` is ``j[k, t]`` for ``t < count[k]``, shape
+            (N, capacity), int32 (the Verlet lists' order).
+        f: ``F_kj = (dW/dr) / r`` of that pair (1/m^5), shape (N, capacity).
+        count: Number of pairs of each particle, shape (N,), int64 (may exceed the capacity:
+            the pass then has to be redone with a larger one).
+    """
+
+    def __new__(
+        cls, j: npt.NDArray[np.int32], f: npt.NDArray[np.float64], count: npt.NDArray[np.int64]
+    ) -> PairLists:
+        """Build the struct (the arrays are stored, not copied)."""
+        return structref.StructRefProxy.__new__(cls, j, f, count)
+
+
+define_struct(PairLists, _PairListsType, ("j", "f", "count"))
 
 
 class _FluidConstantsType(StructType):
@@ -315,6 +358,24 @@ def artificial_viscosity_pair(
 
 
 @njit(parallel=True)
+def pressures_into(
+    rho_kg_m3: npt.NDArray[np.float64],
+    rho0_kg_m3: float,
+    c0_m_s: float,
+    out: npt.NDArray[np.float64],
+) -> None:
+    """Tait pressure of every particle (Pa) into ``out``, see :func:`sph.eos.tait_pressure`.
+
+    Args:
+        rho_kg_m3: Densities (kg/m^3), shape (N,).
+        rho0_kg_m3: Reference density (kg/m^3).
+        c0_m_s: Numerical sound speed (m/s).
+        out: Output (Pa), shape (N,).
+    """
+    for i in prange(rho_kg_m3.shape[0]):
+        out[i] = tait_pressure(rho_kg_m3[i], rho0_kg_m3, c0_m_s)
+
+
 def pressures(
     rho_kg_m3: npt.NDArray[np.float64], rho0_kg_m3: float, c0_m_s: float
 ) -> npt.NDArray[np.float64]:
@@ -328,16 +389,67 @@ def pressures(
     Returns:
         Pressures (Pa), shape (N,).
     """
-    n = rho_kg_m3.shape[0]
-    out = np.empty(n)
-    for i in prange(n):
-        out[i] = tait_pressure(rho_kg_m3[i], rho0_kg_m3, c0_m_s)
+    rho = np.ascontiguousarray(rho_kg_m3, dtype=np.float64)
+    out = np.empty(rho.shape[0])
+    pressures_into(rho, float(rho0_kg_m3), float(c0_m_s), out)
     return out
 
 
+# The per-particle factors of a pass are computed by their own function, not by a first prange
+# loop inside the pass: numba's parfor fusion merged such a loop with the pair loop (their
+# ranges are equal and it did not see that pair k reads the factor of neighbour m), so
+# neighbours' factors were read before they were written.
+
+
 @njit(parallel=True)
-def _continuity_pass(particles, lists, constants, drho):
-    # d rho_i/dt = sum_j continuity_pair + delta_sph_pair over the Verlet list of i.
+def volumes_into(particles, vol):
+    """``vol[k] = m_k / rho_k`` of every particle (m^3).
+
+    Args:
+        particles: :class:`ParticleArrays`.
+        vol: Output, shape (N,).
+    """
+    ms = particles.mass_kg
+    rhos = particles.rho_kg_m3
+    for k in prange(ms.shape[0]):
+        vol[k] = ms[k] / rhos[k]
+
+
+@njit(parallel=True)
+def momentum_factors_into(particles, ps, pr2, inv_rho):
+    """``pr2[k] = p_k / rho_k^2`` and ``inv_rho[k] = 1 / rho_k`` of every particle.
+
+    Args:
+        particles: :class:`ParticleArrays`.
+        ps: Pressures (Pa), shape (N,).
+        pr2: Output (m^5/(kg s^2)), shape (N,).
+        inv_rho: Output (m^3/kg), shape (N,).
+    """
+    rhos = particles.rho_kg_m3
+    for k in prange(rhos.shape[0]):
+        inv_rho[k] = 1.0 / rhos[k]
+        pr2[k] = ps[k] / (rhos[k] * rhos[k])
+
+
+@njit(parallel=True, error_model="numpy")
+def continuity_pass(particles, lists, constants, vol, drho, pairs):
+    """Density rate of every particle into ``drho`` (kg/m^3/s), allocation-free.
+
+    ``d rho_i/dt = sum_j continuity_pair + delta_sph_pair`` over the Verlet list of ``i``;
+    the pairs within ``2h`` and their kernel factors go to ``pairs`` for the second pass.
+
+    Args:
+        particles: :class:`ParticleArrays` in the lists' order.
+        lists: :class:`NeighbourLists`.
+        constants: :class:`FluidConstants` (``h_m``, ``c0_m_s``, ``delta`` read).
+        vol: ``m / rho`` of every particle (:func:`volumes_into`), shape (N,).
+        drho: Output, shape (N,).
+        pairs: :class:`PairLists`, written (check ``count.max()`` against the capacity).
+    """
+    pj = pairs.j
+    pf = pairs.f
+    pc = pairs.count
+    cap = pj.shape[1]
     xs = particles.x_m
     vs = particles.v_m_s
     rhos = particles.rho_kg_m3
@@ -350,9 +462,6 @@ def _continuity_pass(particles, lists, constants, drho):
     inv_h = 1.0 / h_m
     gconst = wendland_c2_gradient_constant(h_m)
     coef = 2.0 * constants.delta * h_m * constants.c0_m_s
-    vol = np.empty(n)
-    for k in prange(n):
-        vol[k] = ms[k] / rhos[k]
     for k in prange(n):
         xi = xs[k, 0]
         yi = xs[k, 1]
@@ -363,6 +472,7 @@ def _continuity_pass(particles, lists, constants, drho):
         rho_i = rhos[k]
         s_rho = 0.0
         s_dif = 0.0
+        c = 0
         for t in range(nbr_count[k]):
             m = nbr[k, t]
             dx = xi - xs[m, 0]
@@ -373,6 +483,10 @@ def _continuity_pass(particles, lists, constants, drho):
                 continue
             # grad_i W_ij = F_ij x_ij with F_ij = (dW/dr) / r.
             f_ij = wendland_c2_gradient_factor_hoisted(r2, inv_h, gconst)
+            if c < cap:
+                pj[k, c] = m
+                pf[k, c] = f_ij
+            c += 1
             s_rho += continuity_pair(
                 ms[m],
                 vxi - vs[m, 0],
@@ -384,31 +498,39 @@ def _continuity_pass(particles, lists, constants, drho):
             )
             s_dif += delta_sph_pair(coef, rho_i, rhos[m], vol[m], f_ij)
         drho[k] = s_rho + s_dif
+        pc[k] = c
 
 
-@njit(parallel=True)
-def _momentum_pass(particles, ps, lists, constants, acc):
-    # dv_i/dt = sum_j (pressure + AV) grad_i W_ij + Morris viscosity over the list of i.
+@njit(parallel=True, error_model="numpy")
+def momentum_pass(particles, ps, pairs, constants, pr2, inv_rho, acc):
+    """Fluid acceleration of every particle into ``acc`` (m/s^2), allocation-free.
+
+    ``dv_i/dt = sum_j (pressure_pair + artificial_viscosity_pair) grad_i W_ij +
+    morris_viscosity_pair v_ij`` over the pairs of ``i`` within ``2h``, with the kernel
+    factors the first pass stored at the same positions.
+
+    Args:
+        particles: :class:`ParticleArrays` in the lists' order.
+        ps: Pressures (Pa), shape (N,).
+        pairs: :class:`PairLists` of :func:`continuity_pass` at these positions.
+        constants: :class:`FluidConstants`.
+        pr2: ``p / rho^2`` of every particle (:func:`momentum_factors_into`), shape (N,).
+        inv_rho: ``1 / rho`` of every particle (the same), shape (N,).
+        acc: Output, shape (N, 3).
+    """
     xs = particles.x_m
     vs = particles.v_m_s
     rhos = particles.rho_kg_m3
     ms = particles.mass_kg
-    nbr = lists.nbr
-    nbr_count = lists.count
+    pj = pairs.j
+    pf = pairs.f
+    pc = pairs.count
     h_m = constants.h_m
     c0_m_s = constants.c0_m_s
     nu_m2_s = constants.nu_m2_s
     alpha = constants.alpha
     n = xs.shape[0]
-    r2max = 4.0 * h_m * h_m
     eta2 = 0.01 * h_m * h_m
-    inv_h = 1.0 / h_m
-    gconst = wendland_c2_gradient_constant(h_m)
-    pr2 = np.empty(n)
-    inv_rho = np.empty(n)
-    for k in prange(n):
-        inv_rho[k] = 1.0 / rhos[k]
-        pr2[k] = ps[k] / (rhos[k] * rhos[k])
     for k in prange(n):
         xi = xs[k, 0]
         yi = xs[k, 1]
@@ -421,15 +543,13 @@ def _momentum_pass(particles, ps, lists, constants, acc):
         s_ax = 0.0
         s_ay = 0.0
         s_az = 0.0
-        for t in range(nbr_count[k]):
-            m = nbr[k, t]
+        for t in range(pc[k]):
+            m = pj[k, t]
+            f_ij = pf[k, t]
             dx = xi - xs[m, 0]
             dy = yi - xs[m, 1]
             dz = zi - xs[m, 2]
             r2 = dx * dx + dy * dy + dz * dz
-            if r2 >= r2max:
-                continue
-            f_ij = wendland_c2_gradient_factor_hoisted(r2, inv_h, gconst)
             m_j = ms[m]
             vx = vxi - vs[m, 0]
             vy = vyi - vs[m, 1]
@@ -458,10 +578,34 @@ def _cached_constants(
     return FluidConstants(h_m, c0_m_s, nu_m2_s, delta, alpha)
 
 
-def _constants(
+def pair_lists(nbr: npt.NDArray[np.int32]) -> PairLists:
+    """Empty :class:`PairLists` as large as the Verlet lists ``nbr`` (so they cannot overflow).
+
+    Args:
+        nbr: Verlet lists, shape (N, capacity).
+
+    Returns:
+        The struct (uninitialised arrays).
+    """
+    n, cap = nbr.shape
+    return PairLists(np.empty((n, cap), np.int32), np.empty((n, cap)), np.zeros(n, np.int64))
+
+
+def fluid_constants(
     h_m: float, c0_m_s: float, nu_m2_s: float, delta: float, alpha: float
 ) -> FluidConstants:
-    """:class:`FluidConstants` of these values (all as floats; built once per value set)."""
+    """:class:`FluidConstants` of these values (all as floats; built once per value set).
+
+    Args:
+        h_m: Smoothing length (m).
+        c0_m_s: Numerical sound speed (m/s).
+        nu_m2_s: Kinematic viscosity (m^2/s).
+        delta: delta-SPH coefficient.
+        alpha: Artificial-viscosity coefficient.
+
+    Returns:
+        The (cached) struct.
+    """
     return _cached_constants(float(h_m), float(c0_m_s), float(nu_m2_s), float(delta), float(alpha))
 
 
@@ -497,8 +641,11 @@ def continuity_rates(
     """
     drho = np.empty(xs_m.shape[0])
     particles = ParticleArrays(xs_m, vs_m_s, rhos_kg_m3, ms_kg)
-    constants = _constants(h_m, c0_m_s, 0.0, delta, 0.0)
-    _continuity_pass(particles, NeighbourLists(nbr, nbr_count), constants, drho)
+    constants = fluid_constants(h_m, c0_m_s, 0.0, delta, 0.0)
+    lists = NeighbourLists(nbr, nbr_count)
+    vol = np.empty_like(drho)
+    volumes_into(particles, vol)
+    continuity_pass(particles, lists, constants, vol, drho, pair_lists(nbr))
     return drho
 
 
@@ -533,10 +680,16 @@ def momentum_rates(
     Returns:
         Accelerations (m/s^2), shape (N, 3).
     """
-    acc = np.empty((xs_m.shape[0], 3))
+    n = xs_m.shape[0]
+    acc = np.empty((n, 3))
     particles = ParticleArrays(xs_m, vs_m_s, rhos_kg_m3, ms_kg)
-    constants = _constants(h_m, c0_m_s, nu_m2_s, 0.0, alpha)
-    _momentum_pass(particles, ps_pa, NeighbourLists(nbr, nbr_count), constants, acc)
+    constants = fluid_constants(h_m, c0_m_s, nu_m2_s, 0.0, alpha)
+    pairs = pair_lists(nbr)  # the first pass finds the pairs and their kernel factors
+    vol, pr2, inv_rho = np.empty(n), np.empty(n), np.empty(n)
+    volumes_into(particles, vol)
+    continuity_pass(particles, NeighbourLists(nbr, nbr_count), constants, vol, pr2, pairs)
+    momentum_factors_into(particles, ps_pa, pr2, inv_rho)
+    momentum_pass(particles, ps_pa, pairs, constants, pr2, inv_rho, acc)
     return acc
 
 

@@ -34,11 +34,13 @@ integrator steps).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
 from numba import njit, prange
 
-__all__ = ["kick", "drift", "update_density"]
+__all__ = ["kick", "drift", "update_density", "add_external_force", "permute"]
 
 
 @njit(parallel=True)
@@ -92,3 +94,65 @@ def update_density(
         dt_s: Time step (s).
     """
     _axpy1(rho_kg_m3, float(dt_s), drho_kg_m3_s)
+
+
+@njit(parallel=True)
+def _add_external(acc, f, m, with_force, g):
+    n = acc.shape[0]
+    for i in prange(n):
+        if with_force:
+            acc[i, 0] += f[i, 0] / m[i]
+            acc[i, 1] += f[i, 1] / m[i]
+            acc[i, 2] += f[i, 2] / m[i]
+        acc[i, 2] += g
+
+
+def add_external_force(
+    acc_m_s2: npt.NDArray[np.float64],
+    force_N: npt.NDArray[np.float64],
+    mass_kg: npt.NDArray[np.float64],
+    with_force: bool,
+    gravity_m_s2: float,
+) -> None:
+    """Add the external force and the body acceleration in place: ``a += F / m + g e_z``.
+
+    Args:
+        acc_m_s2: Accelerations (m/s^2), shape (N, 3), updated in place.
+        force_N: External forces (N), shape (N, 3) (read only if ``with_force``).
+        mass_kg: Masses (kg), shape (N,).
+        with_force: Whether to add ``F / m``.
+        gravity_m_s2: Body acceleration along ``+z`` (m/s^2); ``0.0`` adds nothing.
+    """
+    _add_external(acc_m_s2, force_N, mass_kg, bool(with_force), float(gravity_m_s2))
+
+
+@njit
+def _permute1(a, order, scratch):
+    for k in range(order.shape[0]):
+        scratch[k] = a[order[k]]
+    for k in range(order.shape[0]):
+        a[k] = scratch[k]
+
+
+@njit
+def _permute2(a, order, scratch):
+    for k in range(order.shape[0]):
+        for d in range(a.shape[1]):
+            scratch[k, d] = a[order[k], d]
+    for k in range(order.shape[0]):
+        for d in range(a.shape[1]):
+            a[k, d] = scratch[k, d]
+
+
+def permute(a: npt.NDArray[Any], order: npt.NDArray[np.int64], scratch: npt.NDArray[Any]) -> None:
+    """Reorder a per-particle array in place: ``a[:] = a[order]`` (no allocation).
+
+    Args:
+        a: Array of shape (N,) or (N, 3).
+        order: Permutation of ``range(N)``.
+        scratch: Work array of ``a``'s shape and a compatible dtype.
+    """
+    if a.ndim == 1:
+        _permute1(a, order, scratch)
+    else:
+        _permute2(a, order, scratch)

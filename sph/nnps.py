@@ -11,10 +11,19 @@ particles keep their index order), stored as
 
 The sort is serial (it is O(N) and cheap compared to the pair loops) and deterministic.
 From the cell list, :func:`neighbour_lists` stores every particle's neighbours within a
-radius ``2h + skin`` (Verlet lists): the solver reuses them until some particle has moved by
-more than ``skin / 2`` since they were built, so no pair closer than ``2h`` is ever missed,
-and the equation loops run over short lists instead of 27 cells. The lists are in a fixed
-(traversal) order, which is what makes the pair sums independent of the number of threads.
+radius ``2h + skin`` (Verlet lists), and the equation loops run over short lists instead of
+27 cells. The lists are in a fixed (traversal) order, which is what makes the pair sums
+independent of the number of threads.
+
+:class:`VerletLists` is what the solver keeps between steps. It reuses the lists until two
+particles together have moved by more than the skin since the build (the sum of the two
+largest displacements: a pair that was farther apart than ``2h + skin`` cannot have come
+closer than ``2h`` before that, so no pair is ever missed). At each build it hands back the
+cell order of the particles, and the solver stores its arrays in that order until the next
+build: the pair loops then read neighbours that are close in memory as well as in space, and
+nothing is gathered or scattered per step. Its cells are a third of the list radius, searched
+three cells each way: the candidates examined per particle are ``(7/3)^3 = 12.7`` list-radius
+cubes instead of ``3^3 = 27``.
 
 Reference: R. W. Hockney and J. W. Eastwood, *Computer Simulation Using Particles*,
 McGraw-Hill (1981), ch. 8 (linked cells); L. Verlet, Phys. Rev. 159 (1967) 98-103 (neighbour
@@ -32,6 +41,7 @@ import numpy.typing as npt
 from numba import njit, prange
 
 __all__ = [
+    "VerletLists",
     "CellList",
     "build_cell_list",
     "neighbour_lists",
@@ -247,3 +257,240 @@ def brute_force_neighbours(
     d2 = ((x[:, None, :] - x[None, :, :]) ** 2).sum(axis=2)
     np.fill_diagonal(d2, np.inf)
     return [np.flatnonzero(row < radius_m * radius_m) for row in d2]
+
+
+@njit(parallel=True, error_model="numpy")
+def _fill_columns(xs, cell_start, cell_ijk, dims, reach, radius_m, nbr, count):
+    # The cells of one (a, b) column are consecutive in the sorted order (z is the fastest
+    # cell index), so each column's 2 reach + 1 cells are one contiguous range. (Trimming each
+    # column to the z-range within the radius visits 40 % fewer candidates but was measured
+    # 50 % slower: the per-column arithmetic costs more than the distance checks it saves.)
+    n = xs.shape[0]
+    cap = nbr.shape[1]
+    r2max = radius_m * radius_m
+    for k in prange(n):
+        cnt = 0
+        ci = cell_ijk[k, 0]
+        cj = cell_ijk[k, 1]
+        ck = cell_ijk[k, 2]
+        xk = xs[k, 0]
+        yk = xs[k, 1]
+        zk = xs[k, 2]
+        c_lo = max(ck - reach, 0)
+        c_hi = min(ck + reach, dims[2] - 1)
+        for a in range(max(ci - reach, 0), min(ci + reach + 1, dims[0])):
+            for b in range(max(cj - reach, 0), min(cj + reach + 1, dims[1])):
+                base = (a * dims[1] + b) * dims[2]
+                for m in range(cell_start[base + c_lo], cell_start[base + c_hi + 1]):
+                    d0 = xk - xs[m, 0]
+                    d1 = yk - xs[m, 1]
+                    d2 = zk - xs[m, 2]
+                    if d0 * d0 + d1 * d1 + d2 * d2 < r2max and m != k:
+                        if cnt < cap:
+                            nbr[k, cnt] = m
+                        cnt += 1
+        count[k] = cnt
+
+
+@njit
+def _displacements(x_m, x_build_m, out):
+    # |x - x_build| of every point, and the sum of the two largest (serial).
+    first = 0.0
+    second = 0.0
+    for i in range(x_m.shape[0]):
+        d0 = x_m[i, 0] - x_build_m[i, 0]
+        d1 = x_m[i, 1] - x_build_m[i, 1]
+        d2 = x_m[i, 2] - x_build_m[i, 2]
+        d = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        out[i] = d
+        if d > second:
+            if d > first:
+                second = first
+                first = d
+            else:
+                second = d
+    return first + second
+
+
+@njit
+def _count_within(x_m, i, r2, start, stop, order, skip):
+    # Points order[start:stop] (order = None: start..stop) other than i, not skipped, < r.
+    n = 0
+    for t in range(start, stop):
+        j = t if order is None else order[t]
+        if j == i or skip[j]:
+            continue
+        d0 = x_m[i, 0] - x_m[j, 0]
+        d1 = x_m[i, 1] - x_m[j, 1]
+        d2 = x_m[i, 2] - x_m[j, 2]
+        if d0 * d0 + d1 * d1 + d2 * d2 < r2:
+            n += 1
+    return n
+
+
+@njit
+def _count_in_cells(x_m, i, r2, grid, reach, order, skip):
+    # Points within r of x_i among the cells of ``grid`` within ``reach`` of x_i's cell.
+    origin, cs, dims, cell_start = grid
+    c0 = np.int64(math.floor((x_m[i, 0] - origin[0]) / cs))
+    c1 = np.int64(math.floor((x_m[i, 1] - origin[1]) / cs))
+    c2 = np.int64(math.floor((x_m[i, 2] - origin[2]) / cs))
+    lo = max(c2 - reach, 0)
+    hi = min(c2 + reach, dims[2] - 1)
+    n = 0
+    if hi < lo:
+        return 0
+    for a in range(max(c0 - reach, 0), min(c0 + reach + 1, dims[0])):
+        for b in range(max(c1 - reach, 0), min(c1 + reach + 1, dims[1])):
+            base = (a * dims[1] + b) * dims[2]
+            n += _count_within(
+                x_m, i, r2, cell_start[base + lo], cell_start[base + hi + 1], order, skip
+            )
+    return n
+
+
+@njit(parallel=True)
+def _fast_lists_complete(x_m, fast, is_fast, nbr, count, grid, reach, fast_grid, r_int):
+    # For every fast point i: the points now within r_int of it, counted through the cells
+    # (slow points by the build's cells: they are within r_int + skin/2 of x_i at their build
+    # positions; fast points by a cell list of the fast points now), against its list's
+    # entries now within r_int. The list's are a subset of the true set, so equal counts
+    # mean none is missing; lists are symmetric, so the slow partners are complete too.
+    r2 = r_int * r_int
+    not_fast = ~is_fast
+    fast_order = fast_grid[4]
+    fast_cells = (fast_grid[0], fast_grid[1], fast_grid[2], fast_grid[3])
+    ok = np.ones(fast.shape[0], dtype=np.bool_)
+    for t in prange(fast.shape[0]):
+        i = fast[t]
+        n_true = _count_in_cells(x_m, i, r2, grid, reach, None, is_fast)
+        n_true += _count_in_cells(x_m, i, r2, fast_cells, 1, fast_order, not_fast)
+        n_list = 0
+        for u in range(count[i]):
+            j = nbr[i, u]
+            d0 = x_m[i, 0] - x_m[j, 0]
+            d1 = x_m[i, 1] - x_m[j, 1]
+            d2 = x_m[i, 2] - x_m[j, 2]
+            if d0 * d0 + d1 * d1 + d2 * d2 < r2:
+                n_list += 1
+        ok[t] = n_true == n_list
+    return ok.all()
+
+
+@njit
+def _gather_rows(x_m, order, out):
+    for k in range(order.shape[0]):
+        i = order[k]
+        for d in range(x_m.shape[1]):
+            out[k, d] = x_m[i, d]
+
+
+class VerletLists:
+    """Verlet neighbour lists of a moving point set, kept between steps.
+
+    The lists refer to *sorted positions*: :meth:`rebuild` returns the cell order in which the
+    caller must store its point arrays from then on (``x_sorted = x[order]``), and
+    ``nbr[k, :count[k]]`` are the neighbours of stored point ``k``.
+
+    Attributes:
+        radius_m: List radius ``2h + skin`` (m).
+        skin_m: Skin (m).
+        nbr: Neighbour lists, shape (N, capacity), int32 (a reused buffer: grows, never
+            shrinks).
+        count: Number of entries of each list, shape (N,), int64.
+        n_builds: Number of builds so far.
+    """
+
+    #: cells per list radius (the search reaches this many cells each way)
+    CELLS_PER_RADIUS = 3
+    #: above this fraction of fast points, :meth:`stale` rebuilds rather than checks them
+    MAX_FAST_FRACTION = 0.1
+
+    def __init__(self, n_points: int, radius_m: float, skin_m: float, capacity: int = 128):
+        """Allocate the lists (nothing is built until :meth:`rebuild`).
+
+        Args:
+            n_points: Number of points N.
+            radius_m: List radius (m), the interaction radius plus the skin.
+            skin_m: Skin (m), at least 0.
+            capacity: Initial number of slots per point (doubled until every list fits).
+        """
+        if not radius_m > 0.0 or not skin_m >= 0.0 or skin_m >= radius_m:
+            raise ValueError("need radius_m > skin_m >= 0")
+        self.radius_m = float(radius_m)
+        self.skin_m = float(skin_m)
+        self.nbr = np.empty((n_points, max(int(capacity), 1)), dtype=np.int32)
+        self.count = np.zeros(n_points, dtype=np.int64)
+        self.n_builds = 0
+        self._x_build = np.empty((n_points, 3))
+        self._disp = np.empty(n_points)
+        self._grid: tuple = ()
+        self._built = False
+
+    def stale(self, x_m: npt.NDArray[np.float64]) -> bool:
+        """Whether the lists may miss a pair closer than ``radius - skin`` at ``x_m``.
+
+        Exact, in two stages. If the two largest displacements since the build add up to
+        less than the skin, no pair can have crossed it. Otherwise the few "fast" points
+        that moved by half the skin or more (a lamella tip, a drop of spray; at most
+        :attr:`MAX_FAST_FRACTION` of the points) have their current neighbours within
+        ``radius - skin`` looked up and checked against their lists; pairs of two slow
+        points cannot have crossed the skin. So a few fast points do not force a rebuild
+        of everybody's lists.
+
+        Args:
+            x_m: Current positions in the stored (sorted) order (m), shape (N, 3).
+
+        Returns:
+            True if never built or if some pair may be missing.
+        """
+        if not self._built:
+            return True
+        if _displacements(x_m, self._x_build, self._disp) < self.skin_m:
+            return False
+        fast = np.flatnonzero(self._disp >= 0.5 * self.skin_m)
+        if fast.size > self.MAX_FAST_FRACTION * x_m.shape[0]:
+            return True
+        r_int = self.radius_m - self.skin_m
+        reach = int(math.ceil((r_int + 0.5 * self.skin_m) / self._grid[1]))
+        is_fast = np.zeros(x_m.shape[0], dtype=np.bool_)
+        is_fast[fast] = True
+        fl = build_cell_list(x_m[fast], r_int)
+        fast_grid = (fl.origin_m, fl.cell_size_m, fl.dims, fl.cell_start, fast[fl.order])
+        complete = _fast_lists_complete(
+            x_m, fast, is_fast, self.nbr, self.count, self._grid, reach, fast_grid, r_int
+        )
+        return not complete
+
+    def rebuild(self, x_m: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
+        """Sort the points into cells and build the lists of the sorted points.
+
+        Args:
+            x_m: Current positions in the stored order (m), shape (N, 3).
+
+        Returns:
+            ``order``: the stored points in their new order are ``x_m[order]`` (stable
+            within a cell); the lists refer to that order.
+        """
+        cl = build_cell_list(x_m, self.radius_m / self.CELLS_PER_RADIUS)
+        reach = int(math.ceil(self.radius_m / cl.cell_size_m * (1.0 - 1e-12)))
+        _gather_rows(x_m, cl.order, self._x_build)
+        while True:
+            _fill_columns(
+                self._x_build,
+                cl.cell_start,
+                cl.cell_ijk,
+                cl.dims,
+                reach,
+                self.radius_m,
+                self.nbr,
+                self.count,
+            )
+            most = int(self.count.max()) if self.count.size else 0
+            if most <= self.nbr.shape[1]:
+                break
+            self.nbr = np.empty((self.nbr.shape[0], max(2 * self.nbr.shape[1], most)), np.int32)
+        self._grid = (cl.origin_m, cl.cell_size_m, cl.dims, cl.cell_start)
+        self._built = True
+        self.n_builds += 1
+        return cl.order

@@ -46,6 +46,9 @@ class RigidWallResult:
         n_particles: Number of particles.
         n_steps: Number of steps.
         wall_time_s: Wall-clock time of the time loop (s), compilation included.
+        n_neighbour_builds: Neighbour-list builds over the run.
+        mean_list_length: Mean Verlet-list length at the end (neighbours within ``2h`` plus
+            the skin).
         c0_m_s: Numerical sound speed (m/s).
         dx_m: Particle spacing (m).
         total_mass_kg: Droplet mass (kg).
@@ -70,6 +73,8 @@ class RigidWallResult:
     n_particles: int
     n_steps: int
     wall_time_s: float
+    n_neighbour_builds: int
+    mean_list_length: float
     c0_m_s: float
     dx_m: float
     total_mass_kg: float
@@ -145,6 +150,8 @@ class RigidWallResult:
             "n_particles": self.n_particles,
             "n_steps": self.n_steps,
             "wall_time_s": self.wall_time_s,
+            "n_neighbour_builds": self.n_neighbour_builds,
+            "mean_list_length": self.mean_list_length,
             "c0_m_s": self.c0_m_s,
             "dx_m": self.dx_m,
             "total_mass_kg": self.total_mass_kg,
@@ -301,6 +308,8 @@ def _result(
         n_particles=solver.n_particles,
         n_steps=solver.n_steps,
         wall_time_s=wall_time_s,
+        n_neighbour_builds=solver.n_neighbour_builds,
+        mean_list_length=solver.mean_list_length,
         c0_m_s=solver.c0_m_s,
         dx_m=dx,
         total_mass_kg=solver.total_mass_kg(),

@@ -30,11 +30,23 @@ import numpy as np
 import numpy.typing as npt
 
 from .contact import ContactLaw
-from .droplet import ParticleSet, make_droplet
-from .equations import continuity_rates, momentum_rates, pressures
-from .integrator import drift, kick, update_density
+from .diagnostics import kinetic_energy, largest_norm, momentum
+from .droplet import DISTRIBUTIONS, ParticleSet, make_droplet, make_packed_droplet
+from .equations import (
+    NeighbourLists,
+    ParticleArrays,
+    continuity_pass,
+    fluid_constants,
+    momentum_factors_into,
+    momentum_pass,
+    pair_lists,
+    pressures,
+    pressures_into,
+    volumes_into,
+)
+from .integrator import add_external_force, drift, kick, permute, update_density
 from .kernel import KERNEL_SUPPORT_RADIUS
-from .nnps import build_cell_list, neighbour_lists
+from .nnps import VerletLists
 
 __all__ = ["SPHParameters", "DropletSolver", "ExternalForce"]
 
@@ -69,7 +81,11 @@ class SPHParameters:
         contact_damping_ratio: ``zeta``; damping ``c_n = 2 zeta sqrt(k m)``; default 0.5.
         gravity_m_s2: Body acceleration along ``+z`` (towards the substrate), default 0.
         neighbour_skin_ratio: Verlet-list skin in units of ``h`` (performance only: the
-            lists are rebuilt when a particle has moved by half the skin); default 0.3.
+            lists are rebuilt when two particles together have moved by the skin);
+            default 0.3.
+        distribution: Initial particles of :meth:`DropletSolver.from_droplet`, one of
+            :data:`sph.droplet.DISTRIBUTIONS`: ``"lattice"`` (a cubic lattice cut to the
+            sphere) or ``"packed"`` (relaxed concentric shells, :mod:`sph.packing`).
     """
 
     dx_m: float | None = None
@@ -85,6 +101,14 @@ class SPHParameters:
     contact_damping_ratio: float = 0.5
     gravity_m_s2: float = 0.0
     neighbour_skin_ratio: float = 0.3
+    distribution: str = "lattice"
+
+    def __post_init__(self) -> None:
+        if self.distribution not in DISTRIBUTIONS:
+            raise ValueError(
+                f"distribution must be one of {', '.join(DISTRIBUTIONS)} "
+                f"(got {self.distribution!r})"
+            )
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any] | None) -> SPHParameters:
@@ -101,7 +125,8 @@ class SPHParameters:
         unknown = sorted(set(values) - names)
         if unknown:
             raise KeyError(f"unknown [sph] parameter(s): {', '.join(unknown)}")
-        return cls(**{k: (None if v is None else float(v)) for k, v in values.items()})
+        conv = {k: (v if k == "distribution" or v is None else float(v)) for k, v in values.items()}
+        return cls(**conv)
 
     def resolve(self, radius_m: float, speed_m_s: float, density_kg_m3: float) -> SPHParameters:
         """Return a copy with every derived default filled in.
@@ -163,6 +188,13 @@ class SPHParameters:
 class DropletSolver:
     """Weakly-compressible SPH state and time stepping for a liquid body.
 
+    Storage order. The per-particle arrays are stored in the cell order of the last
+    neighbour-list build (:class:`sph.nnps.VerletLists`) and are permuted in place at every
+    build, so the pair loops read them without gathers. ``particle_id[k]`` is the index, in
+    the initial particle set, of the particle stored at ``k``; :meth:`by_id` puts an array
+    back in that order. An external force passed to :meth:`compute_rates` is in the storage
+    order of the call.
+
     Attributes:
         x_m: Positions (m), shape (N, 3) (updated in place by the integrator).
         v_m_s: Velocities (m/s), shape (N, 3); between :meth:`kick_drift` and :meth:`kick`
@@ -172,9 +204,9 @@ class DropletSolver:
         acc_m_s2: Accelerations of the last :meth:`compute_rates` (m/s^2), shape (N, 3).
         drho_kg_m3_s: Density rates of the last density update, shape (N,).
         external_force_N: External force used in the last :meth:`compute_rates` (N).
+        particle_id: Initial index of each stored particle, shape (N,), int64.
         time_s: Current time (s).
         n_steps: Number of completed steps.
-        n_neighbour_builds: Number of neighbour-list builds so far.
         params: The resolved :class:`SPHParameters`.
         contact_law: The :class:`ContactLaw` derived from the parameters.
         rho0_kg_m3: Reference density (kg/m^3).
@@ -212,16 +244,27 @@ class DropletSolver:
         self.acc_m_s2 = np.zeros((n, 3))
         self.drho_kg_m3_s = np.zeros(n)
         self.external_force_N = np.zeros((n, 3))
+        self.particle_id = np.arange(n, dtype=np.int64)
         self.time_s = 0.0
         self.n_steps = 0
         self._have_rates = False
-        self._capacity = 128
-        self._order = np.arange(n, dtype=np.int64)
-        self._nbr = np.empty((n, 0), dtype=np.int32)
-        self._nbr_count = np.zeros(n, dtype=np.int64)
-        self._x_build: npt.NDArray[np.float64] | None = None
-        self.n_neighbour_builds = 0
         self.contact_law = params.contact_law(float(self.mass_kg.min()))
+        self._contact_dt_s = self.contact_law.stable_time_step_s(float(self.mass_kg.min()))
+        skin = params.neighbour_skin_ratio * self.h_m
+        self._lists = VerletLists(n, KERNEL_SUPPORT_RADIUS * self.h_m + skin, skin)
+        self._p = np.empty(n)  # pressures of the last compute_rates
+        self._scratch = (np.empty(n), np.empty(n), np.empty((n, 3)), np.empty(n, np.int64))
+        self._particles = ParticleArrays(self.x_m, self.v_m_s, self.rho_kg_m3, self.mass_kg)
+        self._nl = NeighbourLists(self._lists.nbr, self._lists.count)
+        self._pairs = pair_lists(self._lists.nbr)
+        self._nl_nbr = self._lists.nbr
+        self._pairs_fresh = False  # pairs (within 2h) of the current positions stored?
+        h, c0 = self.h_m, self.c0_m_s
+        self._continuity_constants = fluid_constants(h, c0, 0.0, params.delta, 0.0)
+        self._momentum_constants = fluid_constants(
+            h, c0, self.nu_m2_s, 0.0, params.artificial_viscosity_alpha
+        )
+        self._ensure_neighbours()  # from here on the arrays are in cell order
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -236,8 +279,9 @@ class DropletSolver:
     ) -> DropletSolver:
         """A spherical droplet above the face ``z = 0`` moving at ``U0`` along ``+z``.
 
-        See :func:`sph.droplet.make_droplet` for the lattice and the placement (lowest
-        particles at ``z = -gap``, default ``gap = dx``).
+        ``params.distribution`` picks the particles: :func:`sph.droplet.make_droplet` (the
+        lattice; its docstring gives the placement, lowest particles at ``z = -gap``, default
+        ``gap = dx``) or :func:`sph.droplet.make_packed_droplet` (placed the same way).
 
         Args:
             radius_m: Droplet radius ``R0`` (m).
@@ -252,7 +296,12 @@ class DropletSolver:
         """
         p = (params or SPHParameters()).resolve(radius_m, speed_m_s, density_kg_m3)
         assert p.dx_m is not None
-        particles = make_droplet(radius_m, p.dx_m, speed_m_s, density_kg_m3, gap_m)
+        if p.distribution == "packed":
+            particles = make_packed_droplet(
+                radius_m, p.dx_m, speed_m_s, density_kg_m3, gap_m, p.smoothing_ratio
+            )
+        else:
+            particles = make_droplet(radius_m, p.dx_m, speed_m_s, density_kg_m3, gap_m)
         return cls(particles, density_kg_m3, kinematic_viscosity_m2_s, p)
 
     # ------------------------------------------------------------------ properties
@@ -278,38 +327,56 @@ class DropletSolver:
         assert self.params.sound_speed_m_s is not None
         return float(self.params.sound_speed_m_s)
 
+    @property
+    def n_neighbour_builds(self) -> int:
+        """Number of neighbour-list builds so far (one at construction)."""
+        return self._lists.n_builds
+
+    @property
+    def mean_list_length(self) -> float:
+        """Mean length of the Verlet lists (neighbours within ``2h`` plus the skin)."""
+        return float(self._lists.count.mean())
+
+    def by_id(self, values: npt.NDArray[Any]) -> npt.NDArray[Any]:
+        """A per-particle array in the order of the initial particle set (a copy).
+
+        Args:
+            values: Array in storage order, first dimension N (e.g. :attr:`x_m`).
+
+        Returns:
+            ``out[particle_id[k]] = values[k]``.
+        """
+        out = np.empty_like(values)
+        out[self.particle_id] = values
+        return out
+
     # ------------------------------------------------------------------ rates
     def _ensure_neighbours(self) -> None:
-        """(Re)build the Verlet lists if some particle moved more than ``skin/2`` since."""
-        skin = self.params.neighbour_skin_ratio * self.h_m
-        if self._x_build is not None:
-            d = self.x_m - self._x_build
-            if float((d * d).sum(axis=1).max()) < 0.25 * skin * skin:
-                return
-        radius = KERNEL_SUPPORT_RADIUS * self.h_m + skin
-        cl = build_cell_list(self.x_m, radius)
-        self._order = cl.order
-        self._nbr, self._nbr_count = neighbour_lists(self.x_m[cl.order], cl, radius, self._capacity)
-        self._capacity = max(self._capacity, self._nbr.shape[1])
-        self._x_build = self.x_m.copy()
-        self.n_neighbour_builds += 1
+        """(Re)build the Verlet lists if they are stale, and store the arrays in cell order."""
+        lists = self._lists
+        if not lists.stale(self.x_m):
+            return
+        order = lists.rebuild(self.x_m)
+        self._pairs_fresh = False
+        s1, _, s3, si = self._scratch
+        for a in (self.x_m, self.v_m_s, self.acc_m_s2, self.external_force_N):
+            permute(a, order, s3)
+        for b in (self.rho_kg_m3, self.mass_kg, self.drho_kg_m3_s):
+            permute(b, order, s1)
+        permute(self.particle_id, order, si)
+        if self._nl_nbr is not lists.nbr:  # the list buffer grew
+            self._nl = NeighbourLists(lists.nbr, lists.count)
+            self._pairs = pair_lists(lists.nbr)
+            self._nl_nbr = lists.nbr
 
     def _density_rate(self) -> None:
         """First pass: ``d rho/dt`` at the current positions and velocities."""
         self._ensure_neighbours()
-        o = self._order
-        drho_s = continuity_rates(
-            self.x_m[o],
-            self.v_m_s[o],
-            self.rho_kg_m3[o],
-            self.mass_kg[o],
-            self._nbr,
-            self._nbr_count,
-            self.h_m,
-            self.c0_m_s,
-            self.params.delta,
-        )
-        self.drho_kg_m3_s[o] = drho_s
+        s1 = self._scratch[0]
+        c = self._continuity_constants
+        volumes_into(self._particles, s1)
+        continuity_pass(self._particles, self._nl, c, s1, self.drho_kg_m3_s, self._pairs)
+        self._pairs_fresh = True
 
     def compute_rates(self, external_force_N: npt.NDArray[np.float64] | None = None) -> None:
         """Evaluate the acceleration at the current state (second pass).
@@ -317,27 +384,9 @@ class DropletSolver:
         ``dv/dt = fluid(x, rho, v) + F_ext / m + g e_z``.
 
         Args:
-            external_force_N: External (contact) force on each particle (N), shape (N, 3);
-                ``None`` = zero.
+            external_force_N: External (contact) force on each particle (N), shape (N, 3),
+                in the current storage order; ``None`` = zero.
         """
-        self._ensure_neighbours()
-        o = self._order
-        rhos = self.rho_kg_m3[o]
-        ps = pressures(rhos, self.rho0_kg_m3, self.c0_m_s)
-        acc_s = momentum_rates(
-            self.x_m[o],
-            self.v_m_s[o],
-            rhos,
-            ps,
-            self.mass_kg[o],
-            self._nbr,
-            self._nbr_count,
-            self.h_m,
-            self.c0_m_s,
-            self.nu_m2_s,
-            self.params.artificial_viscosity_alpha,
-        )
-        self.acc_m_s2[o] = acc_s
         if external_force_N is None:
             self.external_force_N[:] = 0.0
         else:
@@ -345,9 +394,26 @@ class DropletSolver:
             if f.shape != self.x_m.shape:
                 raise ValueError("external_force_N must have shape (N, 3)")
             self.external_force_N[:] = f
-            self.acc_m_s2 += f / self.mass_kg[:, None]
-        if self.params.gravity_m_s2 != 0.0:
-            self.acc_m_s2[:, 2] += self.params.gravity_m_s2
+        if not self._pairs_fresh:  # (else the first pass checked the lists at these positions)
+            self._ensure_neighbours()  # (a build permutes the external force with the rest)
+        s1, s2, _, _ = self._scratch
+        if not self._pairs_fresh:  # e.g. the first call: the first pass has not run here yet
+            c = self._continuity_constants
+            volumes_into(self._particles, s1)
+            continuity_pass(self._particles, self._nl, c, s1, s2, self._pairs)
+            self._pairs_fresh = True
+        pressures_into(self.rho_kg_m3, self.rho0_kg_m3, self.c0_m_s, self._p)
+        momentum_factors_into(self._particles, self._p, s1, s2)
+        momentum_pass(
+            self._particles, self._p, self._pairs, self._momentum_constants, s1, s2, self.acc_m_s2
+        )
+        add_external_force(
+            self.acc_m_s2,
+            self.external_force_N,
+            self.mass_kg,
+            external_force_N is not None,
+            self.params.gravity_m_s2,
+        )
         self._have_rates = True
 
     # ------------------------------------------------------------------ stepping
@@ -366,6 +432,7 @@ class DropletSolver:
             self.compute_rates(None)
         kick(self.v_m_s, self.acc_m_s2, 0.5 * dt_s)
         drift(self.x_m, self.v_m_s, dt_s)
+        self._pairs_fresh = False
         self._density_rate()
         update_density(self.rho_kg_m3, self.drho_kg_m3_s, dt_s)
         self.time_s += dt_s
@@ -419,12 +486,12 @@ class DropletSolver:
             self.compute_rates(None)
         h = self.h_m
         vmax = self.max_speed_m_s()
-        amax = float(np.sqrt((self.acc_m_s2 * self.acc_m_s2).sum(axis=1)).max())
+        amax = largest_norm(self.acc_m_s2)
         limits = {
             "acoustic": self.params.cfl * h / (self.c0_m_s + vmax),
             "viscous": 0.125 * h * h / self.nu_m2_s if self.nu_m2_s > 0.0 else math.inf,
             "force": 0.25 * math.sqrt(h / amax) if amax > 0.0 else math.inf,
-            "contact": self.contact_law.stable_time_step_s(float(self.mass_kg.min())),
+            "contact": self._contact_dt_s,
         }
         return limits
 
@@ -435,19 +502,20 @@ class DropletSolver:
 
     def momentum_kg_m_s(self) -> npt.NDArray[np.float64]:
         """Total linear momentum ``sum m v`` (kg m/s), shape (3,)."""
-        return (self.mass_kg[:, None] * self.v_m_s).sum(axis=0)
+        return momentum(self.mass_kg, self.v_m_s)
 
     def kinetic_energy_J(self) -> float:
         """Total kinetic energy ``sum m |v|^2 / 2`` (J)."""
-        return float(0.5 * (self.mass_kg * (self.v_m_s * self.v_m_s).sum(axis=1)).sum())
+        return kinetic_energy(self.mass_kg, self.v_m_s)
 
     def max_pressure_Pa(self) -> float:
-        """Largest particle pressure (Pa)."""
-        return float(self.pressure_Pa().max())
+        """Largest particle pressure (Pa): the Tait pressure of the largest density."""
+        rho_max = float(self.rho_kg_m3.max())
+        return float(pressures(np.array([rho_max]), self.rho0_kg_m3, self.c0_m_s)[0])
 
     def max_speed_m_s(self) -> float:
         """Largest particle speed (m/s)."""
-        return float(np.sqrt((self.v_m_s * self.v_m_s).sum(axis=1)).max())
+        return largest_norm(self.v_m_s)
 
     def total_mass_kg(self) -> float:
         """Total mass (kg)."""
