@@ -626,6 +626,18 @@ def _bin_of(px: float, py: float, pz: float, origin, cs: float, dims) -> int:
     return (bi * dims[1] + bj) * dims[2] + bk
 
 
+@njit
+def _node_box_distance2(px: float, py: float, pz: float, x0, x1, x2, x3) -> float:
+    """Squared distance from ``p`` to the axis-aligned box of the four nodes (0 inside)."""
+    d2 = 0.0
+    for d, v in enumerate((px, py, pz)):
+        lo = min(min(x0[d], x1[d]), min(x2[d], x3[d]))
+        hi = max(max(x0[d], x1[d]), max(x2[d], x3[d]))
+        e = max(lo - v, 0.0, v - hi)
+        d2 += e * e
+    return d2
+
+
 # Inlined by numba (inline="always"): LLVM keeps it as a call from the parallel loop, which made
 # the contact 5 % slower.
 @njit(inline="always")
@@ -641,9 +653,13 @@ def _nearest_quad(px: float, py: float, pz: float, X, quads, candidates, lo, hi)
             continue
         if pz < lo[q, 2] or pz > hi[q, 2]:
             continue
-        xi, eta, cx, cy, cz, nx, ny, nz = closest_point_on_quad(
-            px, py, pz, X[quads[q, 0]], X[quads[q, 1]], X[quads[q, 2]], X[quads[q, 3]]
-        )
+        x0, x1, x2, x3 = X[quads[q, 0]], X[quads[q, 1]], X[quads[q, 2]], X[quads[q, 3]]
+        # A bilinear quad lies in the box of its nodes, so a quad whose box is farther than
+        # the best distance so far cannot be nearer (the slack keeps round-off from ever
+        # dropping a quad that would win): skipping it leaves the result unchanged.
+        if _node_box_distance2(px, py, pz, x0, x1, x2, x3) > best[1] * (1.0 + 1e-9):
+            continue
+        xi, eta, cx, cy, cz, nx, ny, nz = closest_point_on_quad(px, py, pz, x0, x1, x2, x3)
         rx = px - cx
         ry = py - cy
         rz = pz - cz

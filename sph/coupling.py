@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from .contact import ContactLaw, ContactResult, compute_contact
+from .contact import ContactLaw, ContactResult, QuadBins, build_quad_bins, compute_contact
 from .solver import DropletSolver
 
 __all__ = ["CouplingStep", "SurfaceCoupling"]
@@ -74,9 +74,21 @@ class SurfaceCoupling:
         self.law = law if law is not None else solver.contact_law
         self._last_nodal: npt.NDArray[np.float64] | None = None
 
-    def _contact(self, X: npt.NDArray[np.float64], V: npt.NDArray[np.float64]) -> ContactResult:
+    def _contact(
+        self, X: npt.NDArray[np.float64], V: npt.NDArray[np.float64], bins: QuadBins | None = None
+    ) -> ContactResult:
         s = self.solver
-        return compute_contact(s.x_m, s.v_m_s, X, V, self.quads, self.law)
+        return compute_contact(s.x_m, s.v_m_s, X, V, self.quads, self.law, bins)
+
+    def _bins_for_step(self, X0: npt.NDArray[np.float64], X1: npt.NDArray[np.float64]) -> QuadBins:
+        """Quad bins valid for the whole step: the boxes at ``X0``, dilated by the contact
+        margin plus the largest nodal motion ``|X1 - X0|``, hold the boxes of every
+        interpolated face, so the bins are built once per structural step, not per sub-step
+        (the nearest quad of a particle is the same)."""
+        d = X1 - X0
+        motion = float(np.sqrt((d * d).sum(axis=1)).max()) if d.size else 0.0
+        margin = max(self.law.distance_m, self.law.search_depth_m)
+        return build_quad_bins(X0, self.quads, margin + motion)
 
     def advance(
         self,
@@ -102,11 +114,13 @@ class SurfaceCoupling:
         V = (X1 - X0) / dt_s if surface_v_m_s is None else np.asarray(surface_v_m_s, float)
         t0 = s.time_s
         t1 = t0 + dt_s
+        bins = self._bins_for_step(X0, X1)
         if self._last_nodal is None:
-            res = self._contact(X0, V)
+            res = self._contact(X0, V, bins)
             s.compute_rates(res.particle_force_N)
             self._last_nodal = res.nodal_force_N
         impulse = np.zeros_like(X0)
+        Xw = np.empty_like(X0)
         n_sub = 0
         pen = 0.0
         res = None
@@ -114,7 +128,9 @@ class SurfaceCoupling:
             dt = min(s.compute_dt(), t1 - s.time_s)
             s.kick_drift(dt)
             w = min(max((s.time_s - t0) / dt_s, 0.0), 1.0)
-            res = self._contact((1.0 - w) * X0 + w * X1, V)
+            np.multiply(X0, 1.0 - w, out=Xw)
+            Xw += w * X1
+            res = self._contact(Xw, V, bins)
             s.compute_rates(res.particle_force_N)
             s.kick(dt)
             impulse += 0.5 * dt * (self._last_nodal + res.nodal_force_N)
@@ -122,5 +138,5 @@ class SurfaceCoupling:
             pen = max(pen, res.max_penetration_m)
             n_sub += 1
         if res is None:
-            res = self._contact(X1, V)
+            res = self._contact(X1, V, bins)
         return CouplingStep(impulse, impulse / dt_s, n_sub, pen, res)
