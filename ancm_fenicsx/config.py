@@ -75,11 +75,13 @@ _Boundary = Literal["absorbing", "fixed"]
 _LoadModel = Literal["analytical", "table", "rigid-wall-table"]
 _Arrival = Literal["wetted-mean", "local", "none"]
 _Operator = Literal["structured", "assembled"]
+_Distribution = Literal["packed", "lattice"]
 _BOUNDARIES: tuple[str, ...] = get_args(_Boundary)
 _LOAD_MODELS: tuple[str, ...] = get_args(_LoadModel)
 _ARRIVALS: tuple[str, ...] = get_args(_Arrival)
 #: ``[run] operator`` values (see :mod:`ancm_fenicsx.operator`), the default first.
 OPERATORS: tuple[str, ...] = get_args(_Operator)
+_DISTRIBUTIONS: tuple[str, ...] = get_args(_Distribution)
 
 #: The paper's Fig. 5 times, ``[run] output_times_s`` when the file gives none.
 _FIG5_TIMES_S = [120e-6, 240e-6, 360e-6, 480e-6, 590e-6]
@@ -272,6 +274,9 @@ class SPHOptions(_Section):
     dx_m: float = _key(float, 0.0, "particle spacing [m]; 0 = R0/24; at most R0/4")
     sound_speed_m_s: float = _key(
         float, 0.0, "numerical sound speed [m/s]; 0 = the SPH solver's default from U0"
+    )
+    distribution: _Distribution = _key(
+        str, "lattice", "initial particles: 'packed' (relaxed shells) or 'lattice' (cut lattice)"
     )
 
 
@@ -633,6 +638,8 @@ def _check_sph(v: _Values, fail: _Fail) -> None:
         )
     if sph["sound_speed_m_s"] < 0:
         fail("sph", "sound_speed_m_s", "must be positive, or 0 for the default from U0")
+    if sph["distribution"] not in _DISTRIBUTIONS:
+        fail("sph", "distribution", f"must be one of {_DISTRIBUTIONS}")
 
 
 def _check_geometry_aware(v: _Values, fail: _Fail) -> None:

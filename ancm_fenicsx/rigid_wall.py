@@ -179,6 +179,7 @@ def make_rigid_wall_table(
         dx_m=sph.dx_m,
         end_time_s=case.run.end_time_s + origin,
         sound_speed_m_s=sph.sound_speed_m_s,
+        distribution=sph.distribution,
         wall_spacing_m=dr,
         on_step=on_step,
     )
@@ -197,6 +198,7 @@ def make_rigid_wall_table(
         "dx_m": result.dx_m,
         "sound_speed_m_s": result.c0_m_s,
         "n_particles": result.n_particles,
+        "distribution": sph.distribution,
         "sample_interval_s": sample_interval_s,
         "window_s": sample_interval_s,
         "ring_width_m": dr,

@@ -24,6 +24,7 @@ A :class:`~ancm_fenicsx.loading.Loading` (``MODELS["sph"]``, full model only).
 from __future__ import annotations
 
 import os
+import time
 from typing import Any
 
 import numpy as np
@@ -76,7 +77,11 @@ class SPHCoupler(BaseLoading):
         self._force_rows = np.zeros((xy.shape[0], 3))
         d, sph = ctx.case.droplet, ctx.case.sph
         params = SPHParameters.from_mapping(
-            {"dx_m": sph.dx_m, "sound_speed_m_s": sph.sound_speed_m_s}
+            {
+                "dx_m": sph.dx_m,
+                "sound_speed_m_s": sph.sound_speed_m_s,
+                "distribution": sph.distribution,
+            }
         )
         self.droplet = DropletSolver.from_droplet(
             d.radius_m, d.speed_m_s, d.density_kg_m3, d.kinematic_viscosity_m2_s, params
@@ -123,6 +128,7 @@ class SPHCoupler(BaseLoading):
         self.comm.Gatherv(self._send, [recv, self.counts * 6, self.displs * 6, MPI.DOUBLE], 0)
         if self.rank0:
             self._advance_droplet(recv, state)
+        _wait_for_root(self.comm)
         rows = self._force_rows if self.rank0 else None
         self.comm.Scatterv([rows, self.counts * 3, self.displs * 3, MPI.DOUBLE], self._force_local)
         self.face.scatter(self._force_local, self.extra)
@@ -174,7 +180,9 @@ class SPHCoupler(BaseLoading):
         d = self.droplet
         with h5py.File(self.out / "droplet.h5", mode) as f:
             g = f.create_group(name)
-            g["x_m"], g["v_m_s"], g["p_Pa"] = d.x_m, d.v_m_s, d.pressure_Pa()
+            # in the initial particles' order, so a particle keeps its index across outputs
+            g["x_m"], g["v_m_s"] = d.by_id(d.x_m), d.by_id(d.v_m_s)
+            g["p_Pa"] = d.by_id(d.pressure_Pa())
             g.attrs["time_s"] = t_s
         self._outputs.append((t_s, name))
         self._write_xdmf()
@@ -255,6 +263,29 @@ def _face_grid(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if not np.allclose(quad_normals(X_ref, quads)[:, 2], -1.0):
         raise RuntimeError("face quads are not oriented towards the droplet")
     return ids, X_ref, quads
+
+
+def _wait_for_root(comm: MPI.Comm, poll_s: float = 2e-4) -> None:
+    """Wait until rank 0 has advanced the droplet, sleeping instead of spinning.
+
+    A blocking collective makes the waiting ranks poll at full speed (Open MPI busy-waits,
+    even with ``mpi_yield_when_idle``), so on a 2-core machine rank 1 took a core from the
+    droplet's numba threads on rank 0 for the whole sub-cycle. The waiting ranks here test a
+    non-blocking barrier and sleep ``poll_s`` in between; rank 0 enters it when it is done.
+
+    Args:
+        comm: The run's communicator.
+        poll_s: Sleep between two tests on the waiting ranks (s); the SPH sub-cycle of one FE
+            step takes 20-200 ms, so 0.2 ms of latency is negligible.
+    """
+    if comm.size == 1:
+        return
+    req = comm.Ibarrier()
+    if comm.rank == 0:
+        req.Wait()
+        return
+    while not req.Test():
+        time.sleep(poll_s)
 
 
 def _unbind_from_one_core() -> None:
