@@ -10,6 +10,13 @@ a depression of the surface. All quantities are in SI units.
 The heavy modules (dolfinx) load on first use of :func:`run` or :data:`MODELS`.
 """
 
+import os as _os
+import sys as _sys
+
+# numba would size its thread pool from mpirun's one-core binding; see sph.threads
+if "numba" not in _sys.modules:  # numba re-reads it at every compilation: never change it later
+    _os.environ.setdefault("NUMBA_NUM_THREADS", str(_os.cpu_count() or 1))
+
 __version__ = "0.1.0"
 
 __all__ = ["MODELS", "__version__", "load_case", "run"]

@@ -108,13 +108,17 @@ def _run(args: argparse.Namespace, comm) -> int:
 def _rigid_wall_table(args: argparse.Namespace, comm) -> int:
     from .config import load_case
     from .rigid_wall import make_rigid_wall_table
+    from .sph_coupled import wait_for_root
 
     case = load_case(args.case, _shorthands(args))
-    if comm.rank == 0:  # the SPH droplet is serial (numba threads)
+    if comm.rank == 0:  # one droplet, on numba threads over every core; the others sleep
+        from sph import use_all_cores
+
+        use_all_cores()
         say = (lambda *a, **k: None) if args.quiet else print
         path = make_rigid_wall_table(case, args.out, args.sample_interval, say=say)
         say(f"wrote {path}")
-    comm.Barrier()
+    wait_for_root(comm)
     return 0
 
 

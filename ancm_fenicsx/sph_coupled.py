@@ -23,7 +23,6 @@ A :class:`~ancm_fenicsx.loading.Loading` (``MODELS["sph"]``, full model only).
 
 from __future__ import annotations
 
-import os
 import time
 from typing import Any
 
@@ -34,7 +33,7 @@ from .loading import BaseLoading, LoadingContext
 from .results import moving_average, trapezoid
 from .solver import SubstrateState
 
-__all__ = ["SPHCoupler"]
+__all__ = ["SPHCoupler", "wait_for_root"]
 
 
 class SPHCoupler(BaseLoading):
@@ -65,10 +64,10 @@ class SPHCoupler(BaseLoading):
     def _set_up_droplet(self, ctx: LoadingContext, xy: np.ndarray) -> float:
         """Rank 0: the face as a tensor grid, the droplet and its contact; returns the time of
         first contact [s]."""
-        from sph import DropletSolver, SPHParameters
+        from sph import DropletSolver, SPHParameters, use_all_cores
         from sph.coupling import SurfaceCoupling
 
-        _unbind_from_one_core()
+        threads = use_all_cores()  # the other ranks sleep while the droplet advances
         self.ids, self.X_ref, quads = _face_grid(xy)
         self._recv = np.zeros((xy.shape[0], 6))
         self.X0 = self.X_ref.copy()
@@ -93,7 +92,7 @@ class SPHCoupler(BaseLoading):
             f"  SPH droplet: {self.droplet.n_particles:,} particles, dx = "
             f"{self.droplet.dx_m * 1e6:.1f} um, c0 = {self.droplet.c0_m_s:.4g} m/s "
             f"({self.droplet.c0_m_s / d.speed_m_s:.0f} U0), contact on {quads.shape[0]:,} "
-            "face quads; SPH state on rank 0"
+            f"face quads; SPH state on rank 0, {threads} thread(s)"
         )
         self._row: dict[str, float] = {}
         self._impulse_z = 0.0
@@ -128,7 +127,7 @@ class SPHCoupler(BaseLoading):
         self.comm.Gatherv(self._send, [recv, self.counts * 6, self.displs * 6, MPI.DOUBLE], 0)
         if self.rank0:
             self._advance_droplet(recv, state)
-        _wait_for_root(self.comm)
+        wait_for_root(self.comm)
         rows = self._force_rows if self.rank0 else None
         self.comm.Scatterv([rows, self.counts * 3, self.displs * 3, MPI.DOUBLE], self._force_local)
         self.face.scatter(self._force_local, self.extra)
@@ -265,7 +264,7 @@ def _face_grid(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return ids, X_ref, quads
 
 
-def _wait_for_root(comm: MPI.Comm, poll_s: float = 2e-4) -> None:
+def wait_for_root(comm: MPI.Comm, poll_s: float = 2e-4) -> None:
     """Wait until rank 0 has advanced the droplet, sleeping instead of spinning.
 
     A blocking collective makes the waiting ranks poll at full speed (Open MPI busy-waits,
@@ -286,12 +285,3 @@ def _wait_for_root(comm: MPI.Comm, poll_s: float = 2e-4) -> None:
         return
     while not req.Test():
         time.sleep(poll_s)
-
-
-def _unbind_from_one_core() -> None:
-    """mpirun binds each rank to one core; the droplet's numba threads on rank 0 need all of
-    them while the other ranks wait for its contact forces."""
-    try:
-        os.sched_setaffinity(0, range(os.cpu_count() or 1))
-    except (AttributeError, OSError):  # pragma: no cover - platform without affinity
-        pass

@@ -22,11 +22,18 @@ parallel loop costs several milliseconds as soon as another process competes for
 (e.g. two MPI ranks on a 2-core machine), which made a step 100x slower than its arithmetic.
 It only takes effect if libgomp has not been loaded yet (numba loads it at the first parallel
 call).
+
+The pool of numba threads is sized from the machine, not from the affinity mask that mpirun
+gives a rank (``NUMBA_NUM_THREADS``, unless set or numba is already imported), and each process
+then uses the cores it may run on (:mod:`sph.threads`).
 """
 
 import os as _os
+import sys as _sys
 
 _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+if "numba" not in _sys.modules:  # numba re-reads it at every compilation: never change it later
+    _os.environ.setdefault("NUMBA_NUM_THREADS", str(_os.cpu_count() or 1))
 
 from .contact import (
     ContactLaw,
@@ -48,6 +55,9 @@ from .impact import (
 )
 from .rigid import RigidWallResult, run_rigid_wall
 from .solver import DropletSolver, ExternalForce, SPHParameters
+from .threads import default_threads, use_all_cores
+
+default_threads()
 
 __all__ = [
     "ContactLaw",
@@ -72,4 +82,6 @@ __all__ = [
     "DropletSolver",
     "ExternalForce",
     "SPHParameters",
+    "default_threads",
+    "use_all_cores",
 ]
