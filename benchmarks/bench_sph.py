@@ -1,19 +1,28 @@
 """SPH convergence table: case 1 on the rigid wall and coupled to the substrate.
 
     mpirun -n 2 .venv/bin/python benchmarks/bench_sph.py [--dx 12,18,24] [--t-end 3e-3]
-        [--models rigid,coupled] [--coupled-mesh paper|coarse]
+        [--models rigid,coupled] [--coupled-mesh paper|coarse] [--distribution lattice|packed]
+        [--baseline-tree PATH]
 
 For each resolution dx = R0/n it prints, as soon as it is measured, particles, SPH steps, wall
-time, the raw peak contact force and its time, the 0.1 ms-averaged peak and its time (times since
-first contact), and the impulse against the momentum the droplet lost. The rigid wall runs on
-rank 0 (numba threads over every core); the coupled case runs the full model of the paper's
-mesh (``paper``) or a 8 x 8 x 3 mm block with 250 um elements (``coarse``).
+time, the cost in core-microseconds per particle per SPH step (wall time x cores / (particles x
+steps); for the coupled run this includes the FE substrate), the mean Verlet-list length and
+the number of list builds, the raw peak contact force and its time, the 0.1 ms-averaged peak
+and its time (times since first contact), and the impulse against the momentum the droplet
+lost. The rigid wall runs on rank 0 (numba threads over every core); the coupled case runs the
+full model of the paper's mesh (``paper``) or a 8 x 8 x 3 mm block with 250 um elements
+(``coarse``). ``--baseline-tree`` runs the rigid-wall rows a second time, in the same run, with
+the package of another checkout (e.g. ``git worktree add /tmp/before <commit>``), one process
+after the other, so a speed-up is measured against its baseline on the same machine state.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -35,24 +44,11 @@ COARSE = [
 ]
 
 
-def _first_contact_s(case, n: int) -> float:
-    """Simulated time at which the lowest particles reach the contact distance."""
-    from sph import DropletSolver, SPHParameters
+def rigid(case, n: int, t_end: float, distribution: str) -> dict:
+    from sph import run_rigid_wall, use_all_cores
 
     d = case.droplet
-    params = SPHParameters.from_mapping({"dx_m": d["radius_m"] / n, "sound_speed_m_s": None})
-    s = DropletSolver.from_droplet(
-        d["radius_m"], d["speed_m_s"], d["density_kg_m3"], d["kinematic_viscosity_m2_s"], params
-    )
-    gap = -float(s.x_m[:, 2].max())
-    return (gap - s.contact_law.distance_m) / float(s.v_m_s[:, 2].max())
-
-
-def rigid(case, n: int, t_end: float) -> dict:
-    from sph import run_rigid_wall
-
-    d = case.droplet
-    os.sched_setaffinity(0, range(os.cpu_count() or 1))
+    threads = use_all_cores()
     t0 = time.perf_counter()
     r = run_rigid_wall(
         d["radius_m"],
@@ -61,17 +57,21 @@ def rigid(case, n: int, t_end: float) -> dict:
         d["kinematic_viscosity_m2_s"],
         dx_m=d["radius_m"] / n,
         end_time_s=t_end,
+        distribution=distribution,
     )
     wall = time.perf_counter() - t0
     peak_avg, t_avg = r.smoothed_peak(1e-4)
-    origin = _first_contact_s(case, n)
     return dict(
-        origin=origin,
-        model="rigid",
+        history=(r.time_s.tolist(), r.force_N.tolist()),
+        origin=r.impact_time_s,
+        model=f"rigid {distribution}",
         n=n,
         particles=r.n_particles,
         steps=r.n_steps,
         wall_s=wall,
+        cores=threads,
+        lists=r.mean_list_length,
+        builds=r.n_neighbour_builds,
         peak_N=r.peak_force_N,
         peak_t=r.peak_time_s,
         avg_N=peak_avg,
@@ -81,8 +81,38 @@ def rigid(case, n: int, t_end: float) -> dict:
     )
 
 
-def coupled(case_path, n: int, t_end: float, mesh: str, comm) -> dict:
-    overrides = [f"sph.dx_m={1.5e-3 / n!r}"] + (COARSE if mesh == "coarse" else [])
+def rigid_baseline(tree: str, case_path: str, n: int, t_end: float) -> dict:
+    """The rigid-wall row of another checkout's package (lattice droplet), in a subprocess."""
+    code = (
+        "import json, os, time, sys\n"
+        "os.sched_setaffinity(0, range(os.cpu_count() or 1))  # before numba sizes its pool\n"
+        "from ancm_fenicsx.config import load_case\n"
+        "from sph import run_rigid_wall\n"
+        f"case = load_case({case_path!r}); d = case.droplet; n = {n}\n"
+        "t0 = time.perf_counter()\n"
+        "r = run_rigid_wall(d['radius_m'], d['speed_m_s'], d['density_kg_m3'],\n"
+        f"    d['kinematic_viscosity_m2_s'], dx_m=d['radius_m'] / n, end_time_s={t_end!r})\n"
+        "wall = time.perf_counter() - t0\n"
+        "a, ta = r.smoothed_peak(1e-4)\n"
+        "print(json.dumps(dict(history=(r.time_s.tolist(), r.force_N.tolist()),\n"
+        "    origin=r.impact_time_s,\n"
+        "    model='rigid (baseline)', n=n, particles=r.n_particles, steps=r.n_steps,\n"
+        "    wall_s=wall, cores=len(os.sched_getaffinity(0)), lists=float('nan'), builds=-1,\n"
+        "    peak_N=r.peak_force_N, peak_t=r.peak_time_s, avg_N=a, avg_t=ta,\n"
+        "    impulse=r.impulse_N_s, lost=r.momentum_lost_kg_m_s)))\n"
+    )
+    env = dict(os.environ, PYTHONPATH=str(Path(tree).resolve()))
+    for key in [k for k in env if k.startswith(("OMPI_", "PMIX_"))]:
+        env.pop(key)  # a plain process, not a rank of this job
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def coupled(case_path, n: int, t_end: float, mesh: str, distribution: str, comm) -> dict:
+    overrides = [f"sph.dx_m={1.5e-3 / n!r}", f"sph.distribution='{distribution}'"]
+    overrides += COARSE if mesh == "coarse" else []
     case = load_case(case_path, overrides + ["run.output_times_s=[]", f"run.end_time_s={t_end!r}"])
     case = case.with_overrides({"sph.dx_m": case.droplet.radius_m / n})
     out = tempfile.mkdtemp(prefix="bench-sph-") if comm.rank == 0 else None
@@ -92,11 +122,14 @@ def coupled(case_path, n: int, t_end: float, mesh: str, comm) -> dict:
     wall = time.perf_counter() - t0
     return dict(
         origin=s["time_origin_s"],
-        model=f"coupled ({mesh})",
+        model=f"coupled {distribution} ({mesh})",
         n=n,
         particles=s["sph_particles"],
         steps=s["sph_substeps"],
         wall_s=wall,
+        cores=comm.size,
+        lists=float("nan"),
+        builds=-1,
         peak_N=s["peak_applied_force_N"],
         peak_t=s["peak_applied_force_time_s"],
         avg_N=s["peak_force_N"],
@@ -106,6 +139,20 @@ def coupled(case_path, n: int, t_end: float, mesh: str, comm) -> dict:
     )
 
 
+def save_history(folder: Path, row: dict) -> None:
+    """The rigid-wall force history of one row, as HDF5 (``time_s``, ``force_N``)."""
+    import h5py
+
+    folder.mkdir(parents=True, exist_ok=True)
+    name = f"{row['model'].replace(' ', '-').strip('()')}-R0_{row['n']}.h5"
+    t, f = row["history"]
+    with h5py.File(folder / name.replace("(", "").replace(")", ""), "w") as h:
+        h["time_s"], h["force_N"] = t, f
+        h["time_s"].attrs["units"] = "s"
+        h["force_N"].attrs["units"] = "N"
+        h.attrs.update({k: v for k, v in row.items() if isinstance(v, (int, float, str))})
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--case", default=str(Path(__file__).parents[1] / "cases/case1.toml"))
@@ -113,6 +160,9 @@ def main() -> int:
     parser.add_argument("--t-end", type=float, default=3e-3)
     parser.add_argument("--models", default="rigid,coupled")
     parser.add_argument("--coupled-mesh", default="paper", choices=("paper", "coarse"))
+    parser.add_argument("--distribution", default="lattice", choices=("lattice", "packed"))
+    parser.add_argument("--baseline-tree", default=None, help="checkout to time rigid rows with")
+    parser.add_argument("--out", default=None, help="folder for the rigid rows' force histories")
     args = parser.parse_args()
     comm = MPI.COMM_WORLD
     case = load_case(args.case)
@@ -124,16 +174,21 @@ def main() -> int:
         f"3.36 rho U0^2 R0^2 = {f_emp:.4f} N"
     )
     say(
-        f"{'model':17s} {'dx':>6s} {'particles':>9s} {'steps':>6s} {'wall s':>7s} "
+        f"{'model':26s} {'dx':>6s} {'particles':>9s} {'steps':>6s} {'wall s':>7s} "
+        f"{'core-us/p-step':>14s} {'list':>5s} {'builds':>6s} "
         f"{'raw peak N':>10s} {'at ms':>6s} {'0.1ms-avg N':>11s} {'at ms':>6s} "
         f"{'impulse/lost':>12s}",
         flush=True,
     )
 
     def show(r: dict) -> None:  # each row as soon as it is measured
+        if args.out and comm.rank == 0 and "history" in r:
+            save_history(Path(args.out), r)
+        cost = r["wall_s"] * r["cores"] / (r["particles"] * r["steps"]) * 1e6
         say(
-            f"{r['model']:17s} R0/{r['n']:<3d} {r['particles']:9,d} {r['steps']:6d} "
-            f"{r['wall_s']:7.0f} {r['peak_N']:10.4f} {(r['peak_t'] - r['origin']) * 1e3:6.3f} "
+            f"{r['model']:26s} R0/{r['n']:<3d} {r['particles']:9,d} {r['steps']:6d} "
+            f"{r['wall_s']:7.0f} {cost:14.2f} {r['lists']:5.1f} {r['builds']:6d} "
+            f"{r['peak_N']:10.4f} {(r['peak_t'] - r['origin']) * 1e3:6.3f} "
             f"{r['avg_N']:11.4f} {(r['avg_t'] - r['origin']) * 1e3:6.3f} "
             f"{r['impulse'] / r['lost']:12.4f}",
             flush=True,
@@ -141,10 +196,15 @@ def main() -> int:
 
     for n in (int(v) for v in args.dx.split(",")):
         if "rigid" in args.models:
-            row = rigid(case, n, args.t_end) if comm.rank == 0 else None
+            if args.baseline_tree:
+                base = None
+                if comm.rank == 0:
+                    base = rigid_baseline(args.baseline_tree, args.case, n, args.t_end)
+                show(comm.bcast(base, root=0))
+            row = rigid(case, n, args.t_end, args.distribution) if comm.rank == 0 else None
             show(comm.bcast(row, root=0))
         if "coupled" in args.models:
-            show(coupled(args.case, n, args.t_end, args.coupled_mesh, comm))
+            show(coupled(args.case, n, args.t_end, args.coupled_mesh, args.distribution, comm))
     if comm.rank == 0:
         print("paper (ABAQUS SPH, 16 cores): 1,540 min for the coupled case 1")
     return 0

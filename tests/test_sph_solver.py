@@ -66,14 +66,17 @@ def test_block_at_rest_stays_at_rest():
 def test_free_flight_keeps_momentum_and_shape():
     dx = R0 / 6
     s = DropletSolver.from_droplet(R0, U0, RHO, NU, SPHParameters(dx_m=dx))
-    x0 = s.x_m.copy()
+    x0 = s.by_id(s.x_m)
     p0 = s.momentum_kg_m_s()
     for _ in range(50):
         s.step(s.compute_dt())
     # Uniform velocity: all pair terms vanish, so momentum is conserved exactly and the
     # droplet translates rigidly; the only error is the round-off of x += dt v (1e-15 m).
+    # The lists were rebuilt on the way (every particle moved by more than the skin), so the
+    # particles were re-stored in cell order: by_id keeps each particle's identity.
+    assert s.n_neighbour_builds > 1
     assert np.array_equal(s.momentum_kg_m_s(), p0)
-    disp = s.x_m - x0
+    disp = s.by_id(s.x_m) - x0
     assert np.abs(disp - np.array([0.0, 0.0, U0 * s.time_s])).max() < 1e-14
     assert s.kinetic_energy_J() == pytest.approx(0.5 * s.total_mass_kg() * U0**2, rel=1e-14)
 
