@@ -151,36 +151,6 @@ def build_cell_list(
     return CellList(lo, float(cs), dims, order, cell_start, cell_ijk)
 
 
-@njit(parallel=True)
-def _fill_lists(xs, cell_start, cell_ijk, dims, radius_m, nbr, count):
-    n = xs.shape[0]
-    cap = nbr.shape[1]
-    r2max = radius_m * radius_m
-    for k in prange(n):
-        cnt = 0
-        ci = cell_ijk[k, 0]
-        cj = cell_ijk[k, 1]
-        ck = cell_ijk[k, 2]
-        xk = xs[k, 0]
-        yk = xs[k, 1]
-        zk = xs[k, 2]
-        for a in range(max(ci - 1, 0), min(ci + 2, dims[0])):
-            for b in range(max(cj - 1, 0), min(cj + 2, dims[1])):
-                for c in range(max(ck - 1, 0), min(ck + 2, dims[2])):
-                    cid = (a * dims[1] + b) * dims[2] + c
-                    for m in range(cell_start[cid], cell_start[cid + 1]):
-                        if m == k:
-                            continue
-                        d0 = xk - xs[m, 0]
-                        d1 = yk - xs[m, 1]
-                        d2 = zk - xs[m, 2]
-                        if d0 * d0 + d1 * d1 + d2 * d2 < r2max:
-                            if cnt < cap:
-                                nbr[k, cnt] = m
-                            cnt += 1
-        count[k] = cnt
-
-
 def neighbour_lists(
     xs_m: npt.NDArray[np.float64], cell_list: CellList, radius_m: float, capacity: int = 128
 ) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.int64]]:
@@ -203,11 +173,12 @@ def neighbour_lists(
     while True:
         nbr = np.empty((n, cap), dtype=np.int32)
         count = np.empty(n, dtype=np.int64)
-        _fill_lists(
+        _fill_columns(
             xs_m,
             cell_list.cell_start,
             cell_list.cell_ijk,
             cell_list.dims,
+            1,
             float(radius_m),
             nbr,
             count,
