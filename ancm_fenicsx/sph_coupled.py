@@ -151,7 +151,9 @@ class SPHCoupler(BaseLoading):
             self._failure = (
                 f"the coupled system gained energy: droplet kinetic {ke:.3g} J + substrate "
                 f"{e_sub:.3g} J > 1.25 x the impact's {self.ke0:.3g} J. The penalty contact "
-                f"is unstable at this FE step ({dt:.3g} s): set a smaller [run] dt_s"
+                f"is unstable at this FE step ({dt:.3g} s) and particle spacing "
+                f"({self.droplet.dx_m:.3g} m): set a smaller [run] dt_s or a finer [sph] dx_m "
+                "(a smaller step alone only delays it on the softest substrate at R0/12)"
             )
         self._row = {
             "droplet/momentum_z": p,
