@@ -284,12 +284,13 @@ def _displacements(x_m, x_build_m, out):
 
 
 @njit
-def _count_within(x_m, i, r2, start, stop, order, skip):
-    # Points order[start:stop] (order = None: start..stop) other than i, not skipped, < r.
+def _count_within(x_m, i, r2, start, stop, order, is_fast, fast):
+    # Points order[start:stop] (order = None: start..stop) other than i, fast or slow as
+    # ``fast`` says, closer than r.
     n = 0
     for t in range(start, stop):
         j = t if order is None else order[t]
-        if j == i or skip[j]:
+        if j == i or is_fast[j] != fast:
             continue
         d0 = x_m[i, 0] - x_m[j, 0]
         d1 = x_m[i, 1] - x_m[j, 1]
@@ -300,7 +301,7 @@ def _count_within(x_m, i, r2, start, stop, order, skip):
 
 
 @njit
-def _count_in_cells(x_m, i, r2, grid, reach, order, skip):
+def _count_in_cells(x_m, i, r2, grid, reach, order, is_fast, fast):
     # Points within r of x_i among the cells of ``grid`` within ``reach`` of x_i's cell.
     origin, cs, dims, cell_start = grid
     c0 = np.int64(math.floor((x_m[i, 0] - origin[0]) / cs))
@@ -315,7 +316,7 @@ def _count_in_cells(x_m, i, r2, grid, reach, order, skip):
         for b in range(max(c1 - reach, 0), min(c1 + reach + 1, dims[1])):
             base = (a * dims[1] + b) * dims[2]
             n += _count_within(
-                x_m, i, r2, cell_start[base + lo], cell_start[base + hi + 1], order, skip
+                x_m, i, r2, cell_start[base + lo], cell_start[base + hi + 1], order, is_fast, fast
             )
     return n
 
@@ -328,14 +329,13 @@ def _fast_lists_complete(x_m, fast, is_fast, nbr, count, grid, reach, fast_grid,
     # entries now within r_int. The list's are a subset of the true set, so equal counts
     # mean none is missing; lists are symmetric, so the slow partners are complete too.
     r2 = r_int * r_int
-    not_fast = ~is_fast
     fast_order = fast_grid[4]
     fast_cells = (fast_grid[0], fast_grid[1], fast_grid[2], fast_grid[3])
     ok = np.ones(fast.shape[0], dtype=np.bool_)
     for t in prange(fast.shape[0]):
         i = fast[t]
-        n_true = _count_in_cells(x_m, i, r2, grid, reach, None, is_fast)
-        n_true += _count_in_cells(x_m, i, r2, fast_cells, 1, fast_order, not_fast)
+        n_true = _count_in_cells(x_m, i, r2, grid, reach, None, is_fast, False)
+        n_true += _count_in_cells(x_m, i, r2, fast_cells, 1, fast_order, is_fast, True)
         n_list = 0
         for u in range(count[i]):
             j = nbr[i, u]
@@ -395,6 +395,7 @@ class VerletLists:
         self.n_builds = 0
         self._x_build = np.empty((n_points, 3))
         self._disp = np.empty(n_points)
+        self._is_fast = np.zeros(n_points, dtype=np.bool_)
         self._grid: tuple = ()
         self._built = False
 
@@ -424,13 +425,14 @@ class VerletLists:
             return True
         r_int = self.radius_m - self.skin_m
         reach = int(math.ceil((r_int + 0.5 * self.skin_m) / self._grid[1]))
-        is_fast = np.zeros(x_m.shape[0], dtype=np.bool_)
+        is_fast = self._is_fast  # all False between calls
         is_fast[fast] = True
         fl = build_cell_list(x_m[fast], r_int)
         fast_grid = (fl.origin_m, fl.cell_size_m, fl.dims, fl.cell_start, fast[fl.order])
         complete = _fast_lists_complete(
             x_m, fast, is_fast, self.nbr, self.count, self._grid, reach, fast_grid, r_int
         )
+        is_fast[fast] = False
         return not complete
 
     def rebuild(self, x_m: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:

@@ -32,6 +32,7 @@ import numpy.typing as npt
 from .contact import ContactLaw
 from .diagnostics import kinetic_energy, largest_norm, momentum
 from .droplet import DISTRIBUTIONS, ParticleSet, make_droplet, make_packed_droplet
+from .eos import tait_pressure
 from .equations import (
     NeighbourLists,
     ParticleArrays,
@@ -510,8 +511,7 @@ class DropletSolver:
 
     def max_pressure_Pa(self) -> float:
         """Largest particle pressure (Pa): the Tait pressure of the largest density."""
-        rho_max = float(self.rho_kg_m3.max())
-        return float(pressures(np.array([rho_max]), self.rho0_kg_m3, self.c0_m_s)[0])
+        return float(tait_pressure(float(self.rho_kg_m3.max()), self.rho0_kg_m3, self.c0_m_s))
 
     def max_speed_m_s(self) -> float:
         """Largest particle speed (m/s)."""
