@@ -5,9 +5,12 @@
     .venv/bin/ancm rigid-wall-table cases/case1.toml --out cases/loads/rigid-wall-R0_24.h5
     .venv/bin/ancm plot results/case1-ancm [results/case1-sph ...]
 
-``cases/run_case.py`` is ``ancm run`` as a script. Exit codes: 0 complete, 2 bad input (case
-or study file, flags, time step), 3 interrupted or diverged (partial outputs are kept and
-marked incomplete; a study: some run did not complete, the rest is still written).
+``cases/run_case.py`` is ``ancm run`` as a script; ``ancm run ... --restart`` continues a
+stopped run from its newest checkpoint. Exit codes: 0 complete, 2 bad input (case or study
+file, flags, time step, a checkpoint of another run, an output folder another run is writing
+to), 3 interrupted or diverged (partial outputs are kept and marked incomplete; a study: some
+run did not complete, the rest is still written), 4 an output or checkpoint could not be
+written (the disk is full; the earlier checkpoints are kept).
 """
 
 from __future__ import annotations
@@ -73,6 +76,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("case", help="TOML case file (cases/case1.toml ... case5.toml)")
     p.add_argument("--model", default="ancm", choices=list(MODELS), help="which model")
     p.add_argument("--out", default=None, help="output folder (default results/<case>-<model>)")
+    p.add_argument(
+        "--restart", action="store_true", help="continue from the newest checkpoint in --out"
+    )
     _add_case_options(p)
     p = sub.add_parser("study", help="a study file's runs, the paper's figures, table, limit")
     p.add_argument("study", help="TOML study file (cases/study.toml)")
@@ -101,7 +107,7 @@ def _run(args: argparse.Namespace, comm) -> int:
 
     case = load_case(args.case, _shorthands(args))
     out = args.out or f"results/{case.case.name}-{args.model}"
-    run(case, args.model, out, comm, verbose=not args.quiet)
+    run(case, args.model, out, comm, verbose=not args.quiet, restart=args.restart)
     return 0
 
 
@@ -133,6 +139,7 @@ def main(argv: list[str] | None = None) -> int:
         return plot_main([*args.run_dirs, *(["--out", args.out] if args.out else [])])
     from mpi4py import MPI
 
+    from .checkpoint import CheckpointError, OutputWriteError, RunLockError
     from .config import CaseError
     from .runner import RunInterrupted
     from .solver import TimeStepError
@@ -148,12 +155,16 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "rigid-wall-table":
             return _rigid_wall_table(args, comm)
         return _run(args, comm)
-    except (CaseError, TimeStepError, SweepError) as err:
+    except (CaseError, TimeStepError, SweepError, CheckpointError, RunLockError) as err:
         if comm.rank == 0:
             print(f"error: {err}", file=sys.stderr, flush=True)
         return 2
     except RunInterrupted:
         return 3
+    except OutputWriteError as err:
+        if comm.rank == 0:
+            print(f"error: {err.strerror}", file=sys.stderr, flush=True)
+        return 4
 
 
 if __name__ == "__main__":

@@ -265,6 +265,14 @@ class RunOptions(_Section):
         str, "structured", "K u by 'structured' element kernels or 'assembled'"
     )
     max_steps: int | None = _key(int, 0, "largest number of time steps (0 -> None = no cap)")
+    checkpoint_interval_s: float = _key(
+        float,
+        300.0,
+        "wall-clock seconds between checkpoints, also written when a signal stops the run "
+        "(0 = no checkpoints; inf = only when stopped)",
+        inf=True,
+    )
+    checkpoint_keep: int = _key(int, 2, "how many of the newest checkpoints to keep (0 = all)")
 
 
 @_section("sph")
@@ -623,6 +631,10 @@ def _check_run(v: _Values, fail: _Fail) -> None:
         fail("run", "operator", f"must be one of {OPERATORS}")
     if r["max_steps"] < 0:
         fail("run", "max_steps", "must be positive, or 0 for no cap")
+    if not r["checkpoint_interval_s"] >= 0:
+        fail("run", "checkpoint_interval_s", "must be >= 0 (0 = no checkpoints, inf = on stop)")
+    if r["checkpoint_keep"] < 0:
+        fail("run", "checkpoint_keep", "must be >= 0 (0 = keep all)")
 
 
 def _check_sph(v: _Values, fail: _Fail) -> None:

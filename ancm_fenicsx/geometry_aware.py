@@ -227,6 +227,16 @@ class GeometryAwareLoad(BaseLoading):
     def record(self) -> dict[str, float]:
         return self._row
 
+    def checkpoint_state(self) -> dict[str, np.ndarray]:
+        """The impulse so far, the arrival state and the momentum bound's."""
+        state = [self.impulse_N_s, self.mean_depression_m, float(self.exhausted), self.capped_at_s]
+        return {"scalars": np.array(state)}
+
+    def restore_state(self, saved: dict[str, np.ndarray]) -> None:
+        impulse, depression, exhausted, capped = (float(x) for x in saved["scalars"])
+        self.impulse_N_s, self.mean_depression_m = impulse, depression
+        self.exhausted, self.capped_at_s = bool(exhausted), capped
+
     def failure(self) -> str | None:
         """Why the run must stop (the same on every rank), or None."""
         return self._failure

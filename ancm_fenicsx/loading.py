@@ -18,6 +18,9 @@ call                 when
 ``write_output(t)``  at each field output time
 ``summary(history)`` once, after the loop, on rank 0: extra ``summary.json`` entries
 ``close()``          once, after the loop
+``checkpoint_state`` at a checkpoint: this rank's state as ``{name: array}`` (what the
+                     loading carries from step to step; none for a load of t alone)
+``restore_state(s)`` once, before the loop of a restarted run: continue from that state
 ==================== ======================================================================
 
 and reads ``time_origin_s``, the simulated time of first contact (field outputs are taken
@@ -88,6 +91,10 @@ class Loading(Protocol):
 
     def close(self) -> None: ...
 
+    def checkpoint_state(self) -> dict[str, np.ndarray]: ...
+
+    def restore_state(self, saved: dict[str, np.ndarray]) -> None: ...
+
 
 class BaseLoading:
     """Neutral defaults of every :class:`Loading` call but :meth:`nodal_force`."""
@@ -116,6 +123,12 @@ class BaseLoading:
         return {}
 
     def close(self) -> None:
+        pass
+
+    def checkpoint_state(self) -> dict[str, np.ndarray]:
+        return {}
+
+    def restore_state(self, saved: dict[str, np.ndarray]) -> None:
         pass
 
 

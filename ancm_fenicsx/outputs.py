@@ -34,8 +34,11 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import math
+import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -85,8 +88,6 @@ class HistoryWriter:
         attrs: dict[str, Any],
         extra_series: dict[str, str] | None = None,
     ):
-        import h5py
-
         self.path = Path(path)
         self.n = 0
         self.extra_units = dict(extra_series or {})
@@ -94,19 +95,9 @@ class HistoryWriter:
         self.data = {name: np.zeros(n_steps) for name in names}
         self.data["probes/uz"] = np.zeros((n_steps, len(probe_radius_m)))
         self.probe_radius_m = np.asarray(probe_radius_m, dtype=float)
+        self.attrs = {key: _attr(value) for key, value in attrs.items()}
         self._flushed = 0
-        with h5py.File(self.path, "w") as f:
-            for key, value in attrs.items():
-                f.attrs[key] = _attr(value)
-            f.attrs["complete"] = False
-            f.attrs["status"] = "running"
-            f["probes/radius"] = self.probe_radius_m
-            f["probes/radius"].attrs["units"] = "m"
-            for name in names + ("probes/uz",):
-                shape = (0,) + self.data[name].shape[1:]
-                dset = f.create_dataset(name, shape, maxshape=(None,) + shape[1:], dtype="f8")
-                group = name.split("/")[0]
-                dset.attrs["units"] = self.extra_units.get(name, _UNITS.get(group, ""))
+        self.flush()
 
     def append(self, **values: float | np.ndarray) -> None:
         """Store one row (keys are dataset names with '/' replaced by '__')."""
@@ -122,21 +113,63 @@ class HistoryWriter:
             self.data[name][i] = value
 
     def flush(self, status: str = "running", complete: bool = False) -> None:
-        """Write the rows stored so far and the completion flag."""
+        """Write the rows stored so far and the completion flag.
+
+        The whole file is written anew under a temporary name and renamed over the old one,
+        so ``history.h5`` is always a complete file, whatever stops the run (``kill -9``, a
+        full disk: the previous flush's file stays).
+
+        Raises:
+            OSError: the file could not be written (the old one is kept).
+        """
         import h5py
 
-        with h5py.File(self.path, "a") as f:
-            for name, array in self.data.items():
-                dset = f[name]
-                dset.resize(self.n, axis=0)
-                dset[self._flushed : self.n] = array[self._flushed : self.n]
-            f.attrs["complete"] = complete
-            f.attrs["status"] = status
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        try:
+            with h5py.File(tmp, "w") as f:
+                f.attrs.update(self.attrs)
+                f.attrs["complete"] = complete
+                f.attrs["status"] = status
+                f["probes/radius"] = self.probe_radius_m
+                f["probes/radius"].attrs["units"] = "m"
+                for name, array in self.data.items():
+                    f[name] = array[: self.n]
+                    group = name.split("/")[0]
+                    f[name].attrs["units"] = self.extra_units.get(name, _UNITS.get(group, ""))
+            os.replace(tmp, self.path)
+        except (OSError, RuntimeError) as err:  # h5py reports a failed write as either
+            tmp.unlink(missing_ok=True)
+            if isinstance(err, OSError) and err.filename:
+                raise
+            found = re.search(r"error message = '([^']*)'", str(err))
+            why = found.group(1) if found else str(err).splitlines()[0][:200]
+            raise OSError(errno.EIO, why, str(self.path)) from None
         self._flushed = self.n
 
     def series(self, name: str) -> np.ndarray:
         """The stored rows of one dataset."""
         return self.data[name][: self.n]
+
+    def rows(self) -> dict[str, np.ndarray]:
+        """The rows stored so far of every dataset (views), for a checkpoint."""
+        return {name: array[: self.n] for name, array in self.data.items()}
+
+    def restore(self, rows: dict[str, np.ndarray]) -> None:
+        """Continue from a checkpoint's :meth:`rows`; the next :meth:`flush` rewrites them all
+        (the file holds this run's rows only up to its last flush before the stop).
+
+        Raises:
+            ValueError: the saved rows are not this history's datasets.
+        """
+        if set(rows) != set(self.data):
+            raise ValueError("the checkpoint's history has other datasets than this run's")
+        n = {array.shape[0] for array in rows.values()}
+        if len(n) != 1 or n.pop() > next(iter(self.data.values())).shape[0]:
+            raise ValueError("the checkpoint's history does not fit this run")
+        for name, array in rows.items():
+            self.data[name][: array.shape[0]] = array
+            self.n = array.shape[0]
+        self._flushed = 0
 
 
 def summarize(history: HistoryWriter, extra: dict[str, Any]) -> dict[str, Any]:
@@ -202,6 +235,34 @@ def write_summary(path: Path, summary: dict[str, Any]) -> None:
     Path(path).write_text(json.dumps(clean(summary), indent=2) + "\n")
 
 
+def _readable_h5(path: Path) -> bool:
+    import h5py
+
+    try:
+        with h5py.File(path, "r"):
+            return True
+    except OSError:
+        return False
+
+
+def _xdmf_times(path: Path, comm) -> set[str]:
+    """The times (as ``repr``) of every step stored in an XDMF file (rank 0 reads)."""
+    times: set[str] = set()
+    if comm.rank == 0 and path.exists() and _readable_h5(path.with_suffix(".h5")):
+        import xml.etree.ElementTree as ET
+
+        try:
+            root = ET.parse(path).getroot()
+        except ET.ParseError:
+            root = None
+        for node in root.iter("Time") if root is not None else ():
+            try:
+                times.add(repr(float(node.get("Value"))))
+            except (TypeError, ValueError):
+                continue
+    return comm.bcast(times, root=0)
+
+
 def _von_mises(u, shear_modulus_Pa: float):
     """sqrt(3/2 s : s) of the deviatoric stress s = 2 mu dev(eps(u)) (UFL)."""
     import ufl
@@ -223,7 +284,7 @@ class FieldOutputs:
         out: the output folder.
     """
 
-    def __init__(self, solver, case, out: Path):
+    def __init__(self, solver, case, out: Path, resume_count: int | None = None):
         import dolfinx.fem
         import dolfinx.io
 
@@ -236,8 +297,14 @@ class FieldOutputs:
         self.vm_expr = dolfinx.fem.Expression(
             _von_mises(self.u, solver.material.shear_modulus_Pa), compat.interpolation_points(V0)
         )
-        self.xdmf = dolfinx.io.XDMFFile(solver.comm, str(out / "fields.xdmf"), "w")
-        self.xdmf.write_mesh(solver.mesh)
+        # the file is open only while an output is written, so a run killed in between leaves
+        # a valid fields.h5 behind (an HDF5 file left open is unreadable)
+        self._path, self._comm = out / "fields.xdmf", solver.comm
+        #: times already in fields.xdmf from before a restart (not written again)
+        self._present = _xdmf_times(self._path, solver.comm) if resume_count is not None else set()
+        if not self._present:
+            with dolfinx.io.XDMFFile(solver.comm, str(self._path), "w") as xdmf:
+                xdmf.write_mesh(solver.mesh)
         sub, r0 = case.substrate, case.droplet.radius_m
         grid = default_section_grid(
             min(3.0 * r0, 0.49 * sub.width_m),
@@ -245,16 +312,26 @@ class FieldOutputs:
             0.5 * sub.h_top_m,
             solver.quarter,
         )
-        self.section = SectionSampler(solver.mesh, solver.comm, *grid, out / "section.h5")
+        self.section = SectionSampler(
+            solver.mesh, solver.comm, *grid, out / "section.h5", resume_count=resume_count
+        )
         self.times_s: list[float] = []
 
     def write(self, t_s: float) -> None:
         """The fields at t_s [s]."""
         self.vm.interpolate(self.vm_expr)
-        self.xdmf.write_function(self.u, t_s)
-        self.xdmf.write_function(self.vm, t_s)
+        if repr(float(t_s)) not in self._present:  # after a restart: written before the stop
+            import dolfinx.io
+
+            with dolfinx.io.XDMFFile(self._comm, str(self._path), "a") as xdmf:
+                xdmf.write_function(self.u, t_s)
+                xdmf.write_function(self.vm, t_s)
         self.section.write(t_s, self.u, self.vm)
         self.times_s.append(t_s)
 
+    def restore(self, times_s: np.ndarray) -> None:
+        """The output times written before the checkpoint a run continues from."""
+        self.times_s = [float(t) for t in times_s]
+
     def close(self) -> None:
-        self.xdmf.close()
+        """Nothing stays open between outputs (kept for the run loop's call order)."""

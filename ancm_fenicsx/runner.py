@@ -8,6 +8,7 @@ Every rank calls :func:`run`; rank 0 alone prints and writes ``history.h5`` and
 
 from __future__ import annotations
 
+import errno
 import math
 import signal
 import time
@@ -21,6 +22,7 @@ from mpi4py import MPI
 from meshes.substrate import build_substrate_mesh
 
 from . import __version__
+from .checkpoint import CheckpointError, CheckpointStore, OutputWriteError, RunLock, run_spec
 from .config import Case, CaseError
 from .load import AnalyticalLoad, PressureLoad, case_pressure_load
 from .loading import Loading, LoadingContext
@@ -102,6 +104,15 @@ def build_solver(case: Case, comm: MPI.Comm, mesh_data=None):
     return ExplicitSolver.from_case(mesh, facet_tags, case), info
 
 
+#: the most steps a run may take (its history is held in memory, 20 series x 8 B a step)
+_MAX_STEPS = 10**8
+
+
+def _io_message(err: OSError) -> str:
+    where = f" {err.filename}" if err.filename else ""
+    return f"could not write{where}: {err.strerror or err} (is the disk full?)"
+
+
 def _at(n: int, diag: StepDiagnostics) -> str:
     return f"at step {n} (t = {diag.time_s:.4g} s)"
 
@@ -155,6 +166,7 @@ def run(
     comm: MPI.Comm = MPI.COMM_WORLD,
     *,
     verbose: bool = True,
+    restart: bool = False,
 ) -> dict[str, Any]:
     """Run a case with a model; write history.h5, summary.json, fields.xdmf and section.h5.
 
@@ -166,6 +178,8 @@ def run(
         out_dir: output folder (created).
         comm: the communicator of this run.
         verbose: rank 0 prints set-up and progress.
+        restart: continue from the newest usable checkpoint in ``out_dir``
+            (:mod:`~ancm_fenicsx.checkpoint`); the run then ends as if it had never stopped.
 
     Returns:
         The summary (on every rank).
@@ -174,12 +188,15 @@ def run(
         CaseError: a model the case cannot run, a load leaving the face (before any
             collective, on every rank alike).
         TimeStepError: a time step above the stable limit.
+        RunLockError: another run is writing to ``out_dir``.
+        CheckpointError: ``restart`` without a usable checkpoint of this run.
         RunInterrupted: after writing the partial outputs, if the run stopped early.
+        OutputWriteError: an output or checkpoint could not be written (the disk is full).
     """
     spec = model_for(model, case)
     case = spec.case_for(case)
     pressure = case_pressure_load(case)
-    return _Run(case, spec, pressure, Path(out_dir), comm, verbose).execute()
+    return _Run(case, spec, pressure, Path(out_dir), comm, verbose, restart).execute()
 
 
 class _Run:
@@ -193,6 +210,7 @@ class _Run:
         out: Path,
         comm: MPI.Comm,
         verbose: bool,
+        restart: bool = False,
     ):
         self.case, self.model, self.pressure, self.out, self.comm = case, model, pressure, out, comm
         self.rank0 = comm.rank == 0
@@ -204,12 +222,70 @@ class _Run:
         if self.rank0:
             out.mkdir(parents=True, exist_ok=True)
         comm.Barrier()
+        self.lock = RunLock(out, comm)  # a second run on this folder stops here, on every rank
+        try:
+            self._set_up(restart)
+        except BaseException:
+            self.lock.release()
+            raise
+
+    def _set_up(self, restart: bool) -> None:
+        """Checkpoints, loading, outputs; the saved state of a restarted run."""
+        case, comm, out = self.case, self.comm, self.out
+        versions = {"package_version": __version__, "dolfinx_version": dolfinx.__version__}
+        spec = run_spec(case, self.model.name, comm.size, versions)
+        self.store = CheckpointStore(out, spec, comm, case.run.checkpoint_keep)
+        resumed = self.store.latest(self.say) if restart else None
+        if resumed is None:
+            self.store.clear()  # a run from t = 0: older checkpoints are not its own
+        else:
+            self._adopt_time_step(float(resumed[1]["solver/scalars"][5]))
         ctx = LoadingContext(
-            case, self.solver.face, comm, out, self.say, pressure, self.solver.symmetry_factor
+            case, self.solver.face, comm, out, self.say, self.pressure, self.solver.symmetry_factor
         )
-        self.loading: Loading = model.loading(ctx)
+        self.loading: Loading = self.model.loading(ctx)
         self.history = self._history() if self.rank0 else None
-        self.fields = FieldOutputs(self.solver, case, out)
+        fields_done = None if resumed is None else resumed[1]["run/field_times_s"].size
+        self.fields = FieldOutputs(self.solver, case, out, resume_count=fields_done)
+        self.n0, self.energy_ref, self.restarted_at = 0, 0.0, None
+        self.checkpoints = {"count": 0, "bytes": 0, "seconds": 0.0}
+        self._write_failure: str | None = None
+        if resumed is not None:
+            self._restore(*resumed)
+
+    def _adopt_time_step(self, saved_dt_s: float) -> None:
+        """Continue with the checkpoint's automatic step: the power iteration that estimates
+        the stable step sums in another order on another partition, so it may differ in its
+        last digits (within its 1e-4 tolerance); a step that differs more is refused later."""
+        if self.case.run.dt_s is not None or abs(saved_dt_s - self.dt) > 1e-3 * self.dt:
+            return
+        self.solver.set_time_step(saved_dt_s)  # (checks it against the stable limit again)
+        self.dt = saved_dt_s
+        self.n_steps = int(math.ceil(self.case.run.end_time_s / saved_dt_s - 1e-9))
+        if self.case.run.max_steps is not None:
+            self.n_steps = min(self.n_steps, self.case.run.max_steps)
+
+    def _restore(self, step: int, arrays: dict[str, np.ndarray]) -> None:
+        """Continue from a checkpoint (collective: a state one rank cannot take stops all)."""
+
+        def part(prefix: str) -> dict[str, np.ndarray]:
+            return {k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)}
+
+        why = ""
+        try:
+            self.solver.restore_state(part("solver/"))
+            self.loading.restore_state(part("loading/"))
+            if self.rank0:
+                self.history.restore(part("history/"))
+        except (ValueError, KeyError) as err:
+            why = str(err)
+        whys = [w for w in self.comm.allgather(why) if w]
+        if whys:
+            raise CheckpointError(f"{self.store.dir}: checkpoint {step} cannot continue: {whys[0]}")
+        n_next, self.energy_ref = arrays["run/scalars"]
+        self.n0 = self.restarted_at = int(n_next)
+        self.fields.restore(arrays["run/field_times_s"])
+        self.say(f"  restarted from the checkpoint after step {step} (t = {self.solver.t_s:.6g} s)")
 
     def _time_step(self) -> None:
         case, solver, info, st = self.case, self.solver, self.info, self.solver.stable
@@ -225,6 +301,11 @@ class _Run:
         self.n_steps = int(math.ceil(t_end / dt - 1e-9))
         if case.run.max_steps is not None:
             self.n_steps = min(self.n_steps, case.run.max_steps)
+        if self.n_steps > _MAX_STEPS:  # (the history is held in memory: refuse, do not crash)
+            raise CaseError(
+                f"{case.source}: [run] end_time_s = {t_end!r}: {self.n_steps:.3g} steps of "
+                f"{dt:.3g} s, more than {_MAX_STEPS:.0e}; shorten the run or cap [run] max_steps"
+            )
         self.dt = dt
         self.say(
             f"  c_p = {mat.p_wave_speed_m_s:.4g} m/s, c_s = {mat.s_wave_speed_m_s:.4g} m/s, "
@@ -259,38 +340,56 @@ class _Run:
         )
 
     def execute(self) -> dict[str, Any]:
-        """The time loop, then the summary (raises :class:`RunInterrupted` if it stopped)."""
-        status, message = self._loop()
-        self.fields.close()
-        self.loading.close()
-        complete = status == "complete"
-        summary = self._summary(status, message) if self.rank0 else {}
-        summary = self.comm.bcast(summary, root=0)
-        if not complete:
+        """The time loop, then the summary (raises :class:`RunInterrupted` if it stopped,
+        :class:`OutputWriteError` if an output could not be written)."""
+        try:
+            status, message = self._loop()
+            self.fields.close()
+            self.loading.close()
+            summary = self._summary_or_error(status, message) if self.rank0 else {}
+            summary = self.comm.bcast(summary, root=0)
+        finally:
+            self.lock.release()
+        if summary["status"] == "write-error":
+            raise OutputWriteError(errno.EIO, summary["message"])
+        if not summary["complete"]:
             if self.rank0:
                 print(
-                    f"[{self.model.name}] INCOMPLETE: {message}; partial outputs in {self.out}",
+                    f"[{self.model.name}] INCOMPLETE: {summary['message']}; partial outputs in "
+                    f"{self.out}",
                     flush=True,
                 )
-            raise RunInterrupted(message)
+            raise RunInterrupted(summary["message"])
         return summary
 
+    def _summary_or_error(self, status: str, message: str) -> dict[str, Any]:
+        """Rank 0: the summary, or the write error that kept it from being written."""
+        if self._write_failure is not None:
+            status, message = "write-error", self._write_failure
+        try:
+            return self._summary(status, message)
+        except OSError as err:
+            return {"status": "write-error", "complete": False, "message": _io_message(err)}
+
     def _output_times(self) -> list[float]:
-        """The case's field output times after first contact, within the run."""
+        """The case's field output times after first contact, within the run, but those
+        written before the checkpoint a restarted run continues from."""
         t0, t_last = self.loading.time_origin_s, self.n_steps * self.dt + 1e-15
-        return sorted(t + t0 for t in self.case.run.output_times_s if t + t0 <= t_last)
+        times = sorted(t + t0 for t in self.case.run.output_times_s if t + t0 <= t_last)
+        return times[len(self.fields.times_s) :]
 
     def _loop(self) -> tuple[str, str]:
         solver, loading, history = self.solver, self.loading, self.history
         analytical = AnalyticalLoad.from_case(self.case).force_N  # eq. (4), the reference
         height = self.case.substrate.height_m
         output_times = self._output_times()
-        solver.set_initial_state()
+        if self.n0 == 0:
+            solver.set_initial_state()
         flush_every = max(1, self.n_steps // 10)
-        self.loop0 = self._last_print = time.perf_counter()
-        energy_ref = 0.0
+        self.loop0 = self._last_print = self._last_checkpoint = time.perf_counter()
+        energy_ref = self.energy_ref
         with StopFlag() as flag:
-            for n in range(self.n_steps + 1):
+            for n in range(self.n0, self.n_steps + 1):
                 while output_times and solver.t_s >= output_times[0] - 1e-12:
                     output_times.pop(0)
                     self.fields.write(solver.t_s)
@@ -298,18 +397,74 @@ class _Run:
                 f = loading.nodal_force(solver.state)
                 # a loading's failure may be known to one rank only: it stops every rank
                 # through the step's own reduction, and that rank reports why
-                failure = loading.failure()
-                diag = solver.step(f, stop=flag.raised or failure is not None)
+                failure = loading.failure() or self._write_failure
+                stop = flag.raised or failure is not None
+                diag = solver.step(f, stop=stop, checkpoint=self._checkpoint_due())
                 if self.rank0:
                     self._record(history, diag, float(analytical(diag.time_s)))
                 energy_ref = max(energy_ref, abs(diag.external_work_J))
-                stop = health_check(n, diag, solver.probe_uz, energy_ref, height, failure)
-                if stop is not None:
-                    return stop
+                end = health_check(n, diag, solver.probe_uz, energy_ref, height, failure)
+                if end is None and diag.checkpoint_requested:
+                    end = self._checkpoint(n + 1, energy_ref)
+                if end is not None:
+                    return self._stopped(end, n + 1, energy_ref)
                 if self.rank0 and n % flush_every == 0 and n > 0:
-                    history.flush()
+                    self._flush()
                 self._progress(n, diag)
         return "complete", ""
+
+    def _checkpoint_due(self) -> bool:
+        """Rank 0's wall clock says a checkpoint is due (the step's reduction tells all)."""
+        every = self.case.run.checkpoint_interval_s
+        if not (self.rank0 and 0 < every < math.inf):
+            return False
+        return time.perf_counter() - self._last_checkpoint >= every
+
+    def _checkpoint(self, n_done: int, energy_ref: float) -> tuple[str, str] | None:
+        """Write the checkpoint after ``n_done`` steps (collective); a write error as the
+        reason to stop, else None."""
+        arrays = {
+            "run/scalars": np.array([n_done, energy_ref]),
+            "run/field_times_s": np.array(self.fields.times_s, dtype=float),
+        }
+        parts = [("solver/", self.solver.checkpoint_state())]
+        parts.append(("loading/", self.loading.checkpoint_state()))
+        if self.rank0:
+            parts.append(("history/", self.history.rows()))
+            self._flush()  # history.h5 holds every row the checkpoint holds
+        for prefix, values in parts:
+            arrays.update({prefix + k: v for k, v in values.items()})
+        try:
+            done = self.store.write(n_done, self.solver.t_s, arrays)
+        except OutputWriteError as err:
+            return "write-error", f"{err.strerror}; the checkpoints before it are kept"
+        c = self.checkpoints
+        c["count"] += 1
+        c["bytes"], c["seconds"] = done.bytes, c["seconds"] + done.seconds
+        self._last_checkpoint = time.perf_counter()
+        self.say(
+            f"  checkpoint after step {n_done}: {done.bytes / 1e6:.1f} MB in {done.seconds:.2f} s"
+        )
+        return None
+
+    def _stopped(self, end: tuple[str, str], n_done: int, energy_ref: float) -> tuple[str, str]:
+        """The reason a run stopped; a signal's stop writes a checkpoint first."""
+        status, message = end
+        if status == "interrupted" and self.case.run.checkpoint_interval_s > 0:
+            failed = self._checkpoint(n_done, energy_ref)
+            if failed is not None:
+                return failed
+            message += f"; checkpoint after step {n_done} written: continue with --restart"
+        return status, message
+
+    def _flush(self) -> None:
+        """Rank 0: write the history's new rows; a write error stops the run at the next
+        step (through the step's reduction), not here."""
+        try:
+            self.history.flush()
+        except OSError as err:
+            if self._write_failure is None:
+                self._write_failure = _io_message(err)
 
     def _record(self, history: HistoryWriter, diag: StepDiagnostics, analytical_N: float):
         history.append(
@@ -381,6 +536,10 @@ class _Run:
                 "peak_force_definition": (
                     "applied (contact) force, 0.1 ms moving average" if smoothed else "surface"
                 ),
+                "restarted_at_step": self.restarted_at,
+                "checkpoints_written": self.checkpoints["count"],
+                "checkpoint_bytes": self.checkpoints["bytes"],
+                "checkpoint_seconds": self.checkpoints["seconds"],
             },
         )
         summary.update(self.loading.summary(history))

@@ -63,7 +63,15 @@ class SectionSampler:
         path: the HDF5 file rank 0 writes.
     """
 
-    def __init__(self, mesh, comm: MPI.Comm, y_m: np.ndarray, z_m: np.ndarray, path: Path):
+    def __init__(
+        self,
+        mesh,
+        comm: MPI.Comm,
+        y_m: np.ndarray,
+        z_m: np.ndarray,
+        path: Path,
+        resume_count: int | None = None,
+    ):
         self.comm = comm
         self.y_m = np.asarray(y_m, dtype=float)
         self.z_m = np.asarray(z_m, dtype=float)
@@ -76,8 +84,10 @@ class SectionSampler:
         self._local = np.zeros((3, points.shape[0]))
         self._global = np.zeros_like(self._local) if comm.rank == 0 else None
         self.path = Path(path)
-        self.n_written = 0
-        if comm.rank == 0:
+        self.n_written = 0 if resume_count is None else resume_count
+        if comm.rank == 0 and resume_count is not None and self.path.exists():
+            self._resume(resume_count)
+        elif comm.rank == 0:
             import h5py
 
             with h5py.File(self.path, "w") as f:
@@ -92,6 +102,16 @@ class SectionSampler:
                 for name, unit in (("u_y", "m"), ("u_z", "m"), ("von_mises", "Pa")):
                     f.create_dataset(name, shape, maxshape=(None,) + shape[1:], dtype="f8")
                     f[name].attrs["units"] = unit
+
+    def _resume(self, count: int) -> None:
+        """Rank 0, after a restart: keep the first ``count`` sections (those written before
+        the checkpoint); the run writes the later ones again."""
+        import h5py
+
+        with h5py.File(self.path, "a") as f:
+            for name in ("time_s", "u_y", "u_z", "von_mises"):
+                f[name].resize(min(count, f[name].shape[0]), axis=0)
+        self.n_written = count
 
     def write(self, t_s: float, u, von_mises) -> None:
         """Sample the displacement Function ``u`` and the DG0 ``von_mises`` and append them."""

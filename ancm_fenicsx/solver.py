@@ -162,6 +162,7 @@ class StepDiagnostics:
     force_applied_N: float = 0.0
     force_surface_N: float = 0.0
     stop_requested: bool = False
+    checkpoint_requested: bool = False
 
 
 @dataclass
@@ -268,6 +269,14 @@ class ProbeSet:
     def values(self, u_local: np.ndarray, out: np.ndarray) -> None:
         """This rank's share of u_z at the probes into ``out`` (sum over ranks = the values)."""
         _probe_values(u_local, self.dofs, self.weights, out)
+
+
+def _row_keys(x: np.ndarray) -> np.ndarray:
+    """Each row of coordinates [m], rounded to 1e-12 m, as one opaque key (sortable). The
+    rounding removes the round-off of the cell map that ``tabulate_dof_coordinates`` pushes
+    the nodes through, which depends on the cell, hence on the partition."""
+    x = np.ascontiguousarray(np.round(x, 12), dtype=np.float64) + 0.0  # (-0.0 -> 0.0)
+    return x.view(np.dtype((np.void, x.dtype.itemsize * x.shape[1]))).ravel()
 
 
 @numba.njit(cache=True)
@@ -403,7 +412,7 @@ class ExplicitSolver:
         self.dt_s = math.nan
         self._w_ext_acc = self._w_abs_acc = self._w_bv_acc = 0.0
         n_probes = self.probes.points_m.shape[0]
-        self._send = np.zeros(12 + n_probes)
+        self._send = np.zeros(13 + n_probes)
         self._recv = np.zeros_like(self._send)
         self.probe_uz = np.zeros(n_probes)
         self.diag = StepDiagnostics()
@@ -488,6 +497,48 @@ class ExplicitSolver:
         st = self.state
         st.t_s, st.v_owned, st.energy_J = 0.0, self.v_old, 0.0
 
+    def checkpoint_state(self) -> dict[str, np.ndarray]:
+        """What :meth:`restore_state` needs to continue from t_n: u_n and v_{n-1/2} of this
+        rank's owned nodes with their coordinates, the step index, the work integrals and the
+        last energy (the same on every rank)."""
+        scalars = [self.step_index, self._w_ext_acc, self._w_abs_acc, self._w_bv_acc]
+        n_nodes = self.n_own // 3
+        return {
+            "node_x_m": self.V.tabulate_dof_coordinates()[:n_nodes].copy(),
+            "u": self.u.reshape(n_nodes, 3).copy(),
+            "v": self.v_old.reshape(n_nodes, 3).copy(),
+            "scalars": np.array(scalars + [self.state.energy_J, self.dt_s]),
+        }
+
+    def restore_state(self, saved: dict[str, np.ndarray]) -> None:
+        """Continue from the :meth:`checkpoint_state` of the same mesh and time step
+        (collective). The nodes are matched by their coordinates, so the restarted run may be
+        partitioned differently (the parallel partitioner is not deterministic).
+
+        Raises:
+            ValueError: a node of this rank is not in the checkpoint, or another time step.
+        """
+        step, w_ext, w_abs, w_bv, energy, dt = (float(x) for x in saved["scalars"])
+        x_all = np.concatenate(self.comm.allgather(saved["node_x_m"]))
+        uv_all = np.concatenate(self.comm.allgather(np.hstack([saved["u"], saved["v"]])))
+        if dt != self.dt_s:
+            raise ValueError(f"the checkpoint's time step {dt!r} s is not this run's {self.dt_s!r}")
+        mine = self.V.tabulate_dof_coordinates()[: self.n_own // 3]
+        key_all, key_mine = _row_keys(x_all), _row_keys(mine)
+        order = np.argsort(key_all)
+        pos = np.minimum(np.searchsorted(key_all[order], key_mine), key_all.size - 1)
+        rows = order[pos]
+        if key_all.size != self.n_dofs_global // 3 or np.any(key_all[rows] != key_mine):
+            raise ValueError("the checkpoint holds another mesh")
+        self.u[:] = uv_all[rows, :3].ravel()
+        self.v_old[:] = uv_all[rows, 3:].ravel()
+        self.u_fn.x.scatter_forward()
+        self.step_index = int(step)
+        self.t_s = self.step_index * self.dt_s
+        self._w_ext_acc, self._w_abs_acc, self._w_bv_acc = w_ext, w_abs, w_bv
+        st = self.state
+        st.t_s, st.v_owned, st.energy_J = self.t_s, self.v_old, energy
+
     def _internal_forces(self) -> None:
         """K u_n into ``self.Ku`` and the bulk-viscous force of v_{n-1/2} into ``self.f_bv``."""
         if self.options.bulk_viscosity > 0:
@@ -496,13 +547,17 @@ class ExplicitSolver:
         else:
             self.op.apply()
 
-    def step(self, f_ext: np.ndarray | None = None, stop: bool = False) -> StepDiagnostics:
+    def step(
+        self, f_ext: np.ndarray | None = None, stop: bool = False, checkpoint: bool = False
+    ) -> StepDiagnostics:
         """Advance from t_n to t_{n+1}; return the diagnostics at t_n (before the update).
 
         Args:
             f_ext: the external nodal force at t_n [N] on the owned dofs (None = no force).
             stop: this rank wants to stop (Ctrl-C, SIGTERM, a loading's failure); reduced over
                 the ranks with the diagnostics so that every rank stops at the same step.
+            checkpoint: this rank asks for a checkpoint after the step (rank 0's wall clock);
+                reduced the same way (``diag.checkpoint_requested``).
         """
         dt = self.dt_s
         f = self._no_force if f_ext is None else f_ext
@@ -510,12 +565,13 @@ class ExplicitSolver:
         # u_z at the probes at t_n, then one pass: the velocity and displacement updates and
         # the diagnostics at t_n (owned dofs), reduced over ranks in one collective below
         loc = self._send
-        self.probes.values(self.u_fn.x.array, loc[12:])
+        self.probes.values(self.u_fn.x.array, loc[13:])
         _leapfrog_update(
             f, self.Ku, self.f_bv, self._a_minus, self._a_plus_inv, self.m, self.c,
             self.face.z_dof_mask, dt, self.v_old, self.v_new, self.u, loc,
         )  # fmt: skip
         loc[9] = 1.0 if stop else 0.0
+        loc[12] = 1.0 if checkpoint else 0.0
         self.comm.Allreduce(loc, self._recv, op=MPI.SUM)
         diag = self._diagnostics(self._recv, dt)
         # keep the displacement's ghosts current for the next K u, the probes and the output
@@ -544,8 +600,9 @@ class ExplicitSolver:
         diag.force_applied_N = s * g[7]
         diag.force_surface_N = s * g[8]
         diag.stop_requested = g[9] > 0
+        diag.checkpoint_requested = g[12] > 0
         g1, g2 = s * g[10], s * g[11]
         diag.viscous_J = self._w_bv_acc + 0.5 * dt * g1
         self._w_bv_acc += 0.5 * dt * (g1 + g2)
-        self.probe_uz[:] = g[12:]
+        self.probe_uz[:] = g[13:]
         return diag

@@ -166,6 +166,34 @@ class SPHCoupler(BaseLoading):
     def record(self) -> dict[str, float]:
         return self._row
 
+    def checkpoint_state(self) -> dict[str, np.ndarray]:
+        """Rank 0: the droplet, the last contact force, the impulse so far, the outputs."""
+        if not self.rank0:
+            return {}
+        state = self.coupling.checkpoint_state()
+        state["coupler/impulse_z_N_s"] = np.array([self._impulse_z])
+        state["coupler/output_times_s"] = np.array([t for t, _ in self._outputs])
+        return state
+
+    def restore_state(self, saved: dict[str, np.ndarray]) -> None:
+        """Rank 0: continue the droplet; ``droplet.h5`` keeps the outputs taken before the
+        checkpoint (later ones are written again)."""
+        if not self.rank0:
+            return
+        self.coupling.restore_state(saved)
+        self._impulse_z = float(saved["coupler/impulse_z_N_s"][0])
+        times = [float(t) for t in saved["coupler/output_times_s"]]
+        self._outputs = [(t, f"t{k:03d}") for k, t in enumerate(times)]
+        path = self.out / "droplet.h5"
+        if path.exists():
+            import h5py
+
+            with h5py.File(path, "a") as f:
+                for name in [g for g in f if g not in {n for _, n in self._outputs}]:
+                    del f[name]
+        if self._outputs:
+            self._write_xdmf()
+
     def failure(self) -> str | None:
         """Why the run must stop, known on rank 0 (the step's reduction stops every rank)."""
         return self._failure

@@ -13,8 +13,9 @@ calls :func:`sweep`. Each run writes its usual folder (``history.h5``, ``summary
 and every case parameter its result depends on. A run counts as finished when its
 ``summary.json`` says complete, or that it stopped for a reason its inputs determine (a NaN, a
 blow-up, an unstable coupling: a rerun would repeat it), and its ``spec.json`` equals what the
-sweep would run now. Finished runs are not recomputed (unless ``recompute=True``); anything
-else (absent, interrupted, or run with other parameters) is run again.
+sweep would run now. Finished runs are not recomputed (unless ``recompute=True``); an
+interrupted run that left a checkpoint of the same spec continues from it; anything else
+(absent, or run with other parameters) is run again.
 
 With ``ranks_per_run = k`` below the communicator's size ``n`` (``n % k == 0``), the ranks split
 into ``n / k`` groups that run independent cases at once, each group its share of the runs in
@@ -33,6 +34,7 @@ from typing import Any, Iterable, Sequence
 
 from mpi4py import MPI
 
+from .checkpoint import CheckpointError, has_checkpoint
 from .config import Case, CaseError, load_case
 from .models import MODELS
 from .results import RunResult
@@ -53,8 +55,13 @@ class SweepError(RuntimeError):
     """A sweep could not be set up or some of its runs did not complete."""
 
 
-# parameters that change what is printed, not what is computed
-_NOT_PHYSICS = {"run.progress_interval_s", "case.description"}
+# parameters that change what is printed or saved on the way, not what is computed
+_NOT_PHYSICS = {
+    "run.progress_interval_s",
+    "run.checkpoint_interval_s",
+    "run.checkpoint_keep",
+    "case.description",
+}
 
 
 def _relevant(model: str, flat: dict[str, Any]) -> dict[str, Any]:
@@ -257,15 +264,30 @@ def _label_value(value: Any) -> str:
     return str(value).replace("/", "_").replace(" ", "_")
 
 
-def run_spec(spec: RunSpec, out_dir: str | Path, comm: MPI.Comm, verbose: bool = True) -> str:
-    """Run one spec on ``comm`` (collective); returns its status (``complete``, ``nan``, ...)."""
+def run_spec(
+    spec: RunSpec, out_dir: str | Path, comm: MPI.Comm, verbose: bool = True, resume: bool = True
+) -> str:
+    """Run one spec on ``comm`` (collective); returns its status (``complete``, ``nan``, ...).
+
+    An interrupted run of the same spec that left a checkpoint is continued from it
+    (``resume``); a checkpoint of another spec, or none usable, means a run from t = 0.
+    """
     out = Path(out_dir)
+    resume = resume and comm.bcast(has_checkpoint(out) if comm.rank == 0 else None, root=0)
     if comm.rank == 0:
         out.mkdir(parents=True, exist_ok=True)
         (out / "summary.json").unlink(missing_ok=True)
         (out / "spec.json").write_text(json.dumps(spec.fingerprint(), indent=2) + "\n")
     comm.Barrier()
     try:
+        if resume:
+            try:
+                return run(spec.case, spec.model, out, comm, verbose=verbose, restart=True)[
+                    "status"
+                ]
+            except CheckpointError as err:
+                if comm.rank == 0 and verbose:
+                    print(f"[sweep] {spec.name}: {err}; running from t = 0", flush=True)
         return run(spec.case, spec.model, out, comm, verbose=verbose)["status"]
     except RunInterrupted:  # partial outputs are written and marked incomplete
         status = None
@@ -356,7 +378,7 @@ def _run_group(
             continue
         if sub.rank == 0 and verbose:
             print(f"[sweep] {spec.name}: running", flush=True)
-        statuses[i] = run_spec(spec, path, sub, verbose=verbose)
+        statuses[i] = run_spec(spec, path, sub, verbose=verbose, resume=not recompute)
         if statuses[i] == "interrupted":
             break
     return statuses

@@ -16,7 +16,9 @@ handing ``J / Dt`` to the FE side as the nodal load conserves momentum across th
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -73,6 +75,19 @@ class SurfaceCoupling:
         self.quads = np.ascontiguousarray(quads, dtype=np.int64)
         self.law = law if law is not None else solver.contact_law
         self._last_nodal: npt.NDArray[np.float64] | None = None
+
+    def checkpoint_state(self) -> dict[str, npt.NDArray[np.float64]]:
+        """The droplet's state and the last sub-step's nodal contact force."""
+        state = {f"droplet/{k}": v for k, v in self.solver.checkpoint_state().items()}
+        if self._last_nodal is not None:
+            state["last_nodal_force_N"] = self._last_nodal.copy()
+        return state
+
+    def restore_state(self, saved: Mapping[str, npt.NDArray[Any]]) -> None:
+        """Continue from a :meth:`checkpoint_state` of the same droplet and face."""
+        self.solver.restore_state({k[8:]: v for k, v in saved.items() if k.startswith("droplet/")})
+        last = saved.get("last_nodal_force_N")
+        self._last_nodal = None if last is None else np.array(last, dtype=np.float64)
 
     def _contact(
         self, X: npt.NDArray[np.float64], V: npt.NDArray[np.float64], bins: QuadBins | None = None

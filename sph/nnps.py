@@ -34,7 +34,9 @@ framework for smoothed particle hydrodynamics", ACM TOMS 47 (2021) 34 (cell-base
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -434,6 +436,26 @@ class VerletLists:
         )
         is_fast[fast] = False
         return not complete
+
+    def checkpoint_state(self) -> dict[str, npt.NDArray[Any]]:
+        """The positions of the last build and the build count: enough to rebuild the same
+        lists in the same order (:meth:`restore_state`)."""
+        built = np.array([self._built, self.n_builds], dtype=np.int64)
+        return {"x_build_m": self._x_build.copy(), "built": built}
+
+    def restore_state(self, saved: Mapping[str, npt.NDArray[Any]]) -> None:
+        """Rebuild the lists of a :meth:`checkpoint_state` (the points are stored in the order
+        of that build, so the rebuild keeps their order).
+
+        Raises:
+            ValueError: the saved positions are not in the cell order of a build.
+        """
+        built, n_builds = (int(v) for v in saved["built"])
+        if built:
+            order = self.rebuild(np.array(saved["x_build_m"], dtype=np.float64))
+            if not np.array_equal(order, np.arange(order.size)):
+                raise ValueError("the saved Verlet-list positions are not in cell order")
+        self._built, self.n_builds = bool(built), n_builds
 
     def rebuild(self, x_m: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
         """Sort the points into cells and build the lists of the sorted points.

@@ -351,6 +351,48 @@ class DropletSolver:
         out[self.particle_id] = values
         return out
 
+    # ------------------------------------------------------------------ restarts
+    _STATE_ARRAYS = (
+        "x_m",
+        "v_m_s",
+        "rho_kg_m3",
+        "mass_kg",
+        "acc_m_s2",
+        "drho_kg_m3_s",
+        "external_force_N",
+        "particle_id",
+    )
+
+    def checkpoint_state(self) -> dict[str, npt.NDArray[Any]]:
+        """Everything the next step reads: the particle arrays in their storage order, the
+        clock and the Verlet lists' build (:meth:`restore_state` continues bit for bit)."""
+        state = {name: getattr(self, name).copy() for name in self._STATE_ARRAYS}
+        state["clock"] = np.array([self.time_s, self.n_steps, float(self._have_rates)])
+        state.update({f"lists/{k}": v for k, v in self._lists.checkpoint_state().items()})
+        return state
+
+    def restore_state(self, saved: Mapping[str, npt.NDArray[Any]]) -> None:
+        """Continue from a :meth:`checkpoint_state` of a droplet with the same particles.
+
+        Raises:
+            ValueError: the saved droplet has another number of particles.
+        """
+        if saved["x_m"].shape != self.x_m.shape:
+            raise ValueError(
+                f"the checkpoint's droplet has {saved['x_m'].shape[0]} particles, this one "
+                f"{self.n_particles}"
+            )
+        for name in self._STATE_ARRAYS:
+            getattr(self, name)[...] = saved[name]
+        t, n, have = (float(v) for v in saved["clock"])
+        self.time_s, self.n_steps, self._have_rates = t, int(n), bool(have)
+        self._lists.restore_state({k[6:]: v for k, v in saved.items() if k.startswith("lists/")})
+        self._pairs_fresh = False  # the next drift moves the particles anyway
+        if self._nl_nbr is not self._lists.nbr:  # the list buffer grew in the rebuild
+            self._nl = NeighbourLists(self._lists.nbr, self._lists.count)
+            self._pairs = pair_lists(self._lists.nbr)
+            self._nl_nbr = self._lists.nbr
+
     # ------------------------------------------------------------------ rates
     def _ensure_neighbours(self) -> None:
         """(Re)build the Verlet lists if they are stale, and store the arrays in cell order."""

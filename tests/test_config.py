@@ -310,6 +310,7 @@ NONFINITE_OK = {
     ("load.end_time_nondim", "inf"): {"load.end_time_s": math.inf},
     ("load.end_time_s", "inf"): {"load.end_time_nondim": math.inf},
     ("load.end_time_s", "nan"): {"load.end_time_s": 1.8533333333333333 * R0 / U0},
+    ("run.checkpoint_interval_s", "inf"): {"run.checkpoint_interval_s": math.inf},
 }
 
 

@@ -220,9 +220,10 @@ def coarse_case():
 def test_interrupted_run_is_marked_incomplete(shared_tmp, monkeypatch, comm):
     original = solver_module.ExplicitSolver.step
 
-    def step(self, f_ext=None, stop=False):
+    def step(self, f_ext=None, stop=False, checkpoint=False):
         # rank 0 alone "receives the signal" at step 20: the flag must stop every rank
-        return original(self, f_ext, stop or (self.step_index == 20 and comm.rank == 0))
+        stop = stop or (self.step_index == 20 and comm.rank == 0)
+        return original(self, f_ext, stop, checkpoint)
 
     monkeypatch.setattr(solver_module.ExplicitSolver, "step", step)
     out = shared_tmp / "interrupted"
@@ -301,3 +302,16 @@ def test_shorthands_are_the_case_keys_they_stand_for(shared_tmp, argv, key, valu
     assert run_case_main(args + argv) == 0
     with h5py.File(out / "history.h5", "r") as f:
         assert f.attrs[key] == value
+
+
+def test_a_run_too_long_to_hold_is_refused_before_it_starts(shared_tmp, capsys, comm):
+    # 1000 s at the coarse mesh's ~2.9 us step: 3.5e8 steps, whose history (in memory) would
+    # not fit; refused with the key named, nothing written
+    out = shared_tmp / "long"
+    argv = [str(REPO / "cases/case1.toml"), "--out", str(out), "--quarter", "--t-end", "1e3"]
+    argv += [a for item in [*COARSE, "load.end_time_s=2e-4"] for a in ("--set", item)]
+    assert run_case_main(argv) == 2
+    if comm.rank == 0:
+        err = capsys.readouterr().err
+        assert "[run] end_time_s = 1000.0" in err and "more than 1e+08" in err
+    assert not out.exists()

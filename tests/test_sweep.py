@@ -277,3 +277,27 @@ def test_runs_on_sub_communicators_equal_runs_one_by_one(shared_tmp, comm):
         for name in ("force/surface", "probes/uz", "energy/strain"):
             x, y = a.history[name], b.history[name]
             np.testing.assert_allclose(x, y, rtol=0, atol=1e-10 * np.abs(y).max())
+
+
+def test_an_interrupted_run_continues_from_its_checkpoint(shared_tmp, comm, monkeypatch):
+    from ancm_fenicsx import solver as solver_module
+
+    base = {**TINY, "run.quarter": True, "run.max_steps": 60, "run.checkpoint_interval_s": math.inf}
+    specs = plan(CASE1, E=[2e4], models=["ancm"], overrides=base)
+    kw = dict(verbose=False, comm=comm)
+    (ref,) = sweep(specs, out=shared_tmp / "ref", **kw)
+    original = solver_module.ExplicitSolver.step
+
+    def stopped(self, f_ext=None, stop=False, checkpoint=False):  # SIGTERM during step 25
+        return original(self, f_ext, stop or self.step_index == 25, checkpoint)
+
+    with monkeypatch.context() as m:
+        m.setattr(solver_module.ExplicitSolver, "step", stopped)
+        with pytest.raises(SweepError, match="interrupted"):
+            sweep(specs, out=shared_tmp / "cut", **kw)
+    (r,) = sweep(specs, out=shared_tmp / "cut", **kw)
+    assert r.summary["complete"] and r.summary["restarted_at_step"] == 26
+    for key in ("force/surface", "probes/uz"):
+        np.testing.assert_allclose(
+            r.history[key], ref.history[key], rtol=0, atol=1e-12 * np.abs(ref.history[key]).max()
+        )
