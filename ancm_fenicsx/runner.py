@@ -450,7 +450,10 @@ class _Run:
     def _stopped(self, end: tuple[str, str], n_done: int, energy_ref: float) -> tuple[str, str]:
         """The reason a run stopped; a signal's stop writes a checkpoint first."""
         status, message = end
-        if status == "interrupted" and self.case.run.checkpoint_interval_s > 0:
+        # a failure known to one rank reads as "interrupted" on the others: checkpoint only
+        # when every rank was stopped by the signal (one collective, at the stop)
+        signal_only = self.comm.allreduce(status == "interrupted", op=MPI.LAND)
+        if signal_only and self.case.run.checkpoint_interval_s > 0:
             failed = self._checkpoint(n_done, energy_ref)
             if failed is not None:
                 return failed

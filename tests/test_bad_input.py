@@ -154,3 +154,23 @@ def test_every_mutated_key_is_refused_cleanly_or_resolved(tmp_path, comm, capsys
         assert err.startswith("error: ") and str(case_file) in err, (what, err)
     assert "Traceback" not in err
     assert not out.exists(), what
+
+
+@pytest.mark.parametrize(
+    "override, named",
+    [
+        ("substrate.youngs_modulus_Pa=inf", "[substrate] youngs_modulus_Pa = inf: must be finite"),
+        ("sph.dx_m=2e-3", "[sph] dx_m = 0.002: particle spacing above R0/4"),
+    ],
+)
+def test_the_two_reported_crashes_exit_2_with_the_key_named(
+    tmp_path, comm, capsys, override, named
+):
+    # the two inputs that once reached the form compiler / a bare ValueError
+    out = tmp_path / f"out{comm.rank}"
+    argv = ["run", str(REPO / "cases/case1.toml"), "--model", "sph", "--out", str(out)]
+    assert cli_main([*argv, "--set", override, "--quiet"]) == 2
+    err = capsys.readouterr().err
+    if comm.rank == 0:
+        assert named in err and "Traceback" not in err
+    assert not out.exists()

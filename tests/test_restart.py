@@ -21,24 +21,12 @@ from ancm_fenicsx.cli import main as cli_main
 from ancm_fenicsx.config import load_case
 from ancm_fenicsx.runner import RunInterrupted, run
 from tests.conftest import REPO
+from tests.test_run import COARSE as FE_COARSE
+from tests.test_sph_coupled import COARSE as SPH_BASE
 
-COARSE = [
-    "substrate.length_m=6e-3",
-    "substrate.width_m=6e-3",
-    "substrate.height_m=1.5e-3",
-    "substrate.h_top_m=375e-6",
-    "substrate.h_bottom_m=375e-6",
-    "run.output_times_s=[2e-5, 6e-5, 1.5e-4]",
-]
-SPH_COARSE = [
-    "sph.dx_m=1.875e-4",  # R0/8
-    "substrate.length_m=8e-3",
-    "substrate.width_m=8e-3",
-    "substrate.height_m=3e-3",
-    "substrate.h_top_m=250e-6",
-    "substrate.h_bottom_m=300e-6",
-    "run.output_times_s=[5e-5, 1e-4]",
-]
+# the coarse blocks of the run and coupled-SPH tests, with a field output later in the run
+COARSE = [*FE_COARSE, "run.output_times_s=[2e-5, 6e-5, 1.5e-4]"]
+SPH_COARSE = [*SPH_BASE, "run.output_times_s=[5e-5, 1e-4]"]
 # model -> (case overrides, end time [s], step to stop after, relative tolerance)
 RUNS = {
     "ancm": (COARSE, 2e-4, 37, 1e-12),  # 37: between the 2nd and 3rd field output
