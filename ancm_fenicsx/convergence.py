@@ -1,0 +1,91 @@
+"""Grid convergence as the field reports it: observed order, Richardson extrapolation, GCI.
+
+Three solutions ``f1`` (finest), ``f2``, ``f3`` (coarsest) on grids of representative sizes
+``h1 < h2 < h3`` (the SPH spacing dx, the FE element size h), refined by any ratios
+``r21 = h2 / h1``, ``r32 = h3 / h2``. The procedure of Celik et al., "Procedure for estimation
+and reporting of uncertainty due to discretization in CFD applications", J. Fluids Eng. 130
+(2008) 078001, after Roache, J. Fluids Eng. 116 (1994) 405:
+
+    e21 = f2 - f1,  e32 = f3 - f2,  s = sign(e32 / e21),
+    p = |ln|e32 / e21| + q(p)| / ln r21,  q(p) = ln((r21^p - s) / (r32^p - s))  (fixed point),
+    f_ext = (r21^p f1 - f2) / (r21^p - 1),
+    GCI_fine = Fs |e21 / f1| / (r21^p - 1),  Fs = 1.25 (three grids).
+
+``s < 0`` is oscillatory convergence: the order and the extrapolation are then not meaningful
+and are reported as such (:attr:`GridConvergence.kind`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+__all__ = ["SAFETY_FACTOR", "GridConvergence", "grid_convergence"]
+
+#: Roache's factor of safety for a three-grid study
+SAFETY_FACTOR = 1.25
+
+
+@dataclass(frozen=True)
+class GridConvergence:
+    """A three-grid estimate.
+
+    Attributes:
+        kind: ``"monotonic"``, ``"oscillatory"`` (the differences change sign) or ``"exact"``
+            (the two finest agree to the last digit).
+        order: the observed order p (nan unless monotonic).
+        extrapolated: the Richardson-extrapolated value (nan unless monotonic).
+        gci_fine: the fine-grid convergence index, a fraction of |f1| (nan unless monotonic).
+        relative_error: each grid's |f - f_ext| / |f_ext|, finest first (nan unless monotonic).
+    """
+
+    kind: str
+    order: float
+    extrapolated: float
+    gci_fine: float
+    relative_error: tuple[float, float, float]
+
+
+def _order(r21: float, r32: float, e21: float, e32: float, s: float) -> float:
+    """The observed order by fixed-point iteration of Celik et al.'s eq. (3)."""
+    ratio = math.log(abs(e32 / e21))
+    p = abs(ratio) / math.log(r21)  # the equal-ratio value as the start
+    for _ in range(500):
+        q = math.log((r21**p - s) / (r32**p - s))
+        p_new = abs(ratio + q) / math.log(r21)
+        if abs(p_new - p) <= 1e-14 * max(1.0, p):
+            return p_new
+        p = p_new
+    return p
+
+
+def grid_convergence(h: Sequence[float], f: Sequence[float]) -> GridConvergence:
+    """Observed order, Richardson extrapolation and GCI of three solutions.
+
+    Args:
+        h: the grid sizes, finest first (any unit; only their ratios enter).
+        f: the solutions on those grids.
+
+    Raises:
+        ValueError: not three grids, or the grids not strictly refined.
+    """
+    if len(h) != 3 or len(f) != 3:
+        raise ValueError("three grids and three values are needed")
+    h1, h2, h3 = (float(x) for x in h)
+    f1, f2, f3 = (float(x) for x in f)
+    if not 0 < h1 < h2 < h3:
+        raise ValueError(f"the grid sizes must grow strictly from the finest: {h}")
+    nan3 = (math.nan, math.nan, math.nan)
+    e21, e32 = f2 - f1, f3 - f2
+    if e21 == 0.0:
+        return GridConvergence("exact", math.nan, f1, 0.0, (0.0, 0.0, 0.0))
+    s = math.copysign(1.0, e32 / e21) if e32 != 0.0 else 1.0
+    if s < 0 or e32 == 0.0:
+        return GridConvergence("oscillatory", math.nan, math.nan, math.nan, nan3)
+    r21, r32 = h2 / h1, h3 / h2
+    p = _order(r21, r32, e21, e32, s)
+    f_ext = (r21**p * f1 - f2) / (r21**p - 1.0)
+    gci = SAFETY_FACTOR * abs(e21 / f1) / (r21**p - 1.0)
+    err = tuple(abs(x - f_ext) / abs(f_ext) for x in (f1, f2, f3))
+    return GridConvergence("monotonic", p, f_ext, gci, err)  # type: ignore[arg-type]
