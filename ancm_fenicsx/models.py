@@ -17,7 +17,7 @@ from typing import Callable
 
 from .geometry_aware import GeometryAwareLoad
 from .loading import FaceLoad, Loading, LoadingContext
-from .sph_coupled import SPHCoupler
+from .sph_coupled import SPHCoupler, check_contact_resolution
 
 __all__ = ["MODELS", "Model", "register"]
 
@@ -39,6 +39,8 @@ class Model:
         line_style: its matplotlib line style in the multi-model figures.
         case_overrides: ``(("section.key", value), ...)`` the model applies to every case it
             runs (e.g. its load).
+        check: refuses a case the model cannot run (raises
+            :class:`~ancm_fenicsx.config.CaseError`), called before any collective.
     """
 
     name: str
@@ -50,6 +52,7 @@ class Model:
     relative_cost: float = 1.0
     line_style: str = "--"
     case_overrides: tuple[tuple[str, object], ...] = ()
+    check: Callable[[object], None] = lambda case: None
 
     def case_for(self, case):
         """The case as this model runs it (its ``case_overrides`` applied)."""
@@ -98,5 +101,6 @@ register(
         smoothed_force=True,
         relative_cost=2.5,
         line_style="-",
+        check=check_contact_resolution,
     )
 )

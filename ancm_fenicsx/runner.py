@@ -72,6 +72,7 @@ def model_for(name: str | Model, case: Case) -> Model:
         raise CaseError(f"unknown model {name!r}: choose from {', '.join(MODELS)}")
     if model.full_model_only and case.run.quarter:
         raise CaseError(f"{case.source}: the {model.name} model runs on the full substrate only")
+    model.check(model.case_for(case))
     return model
 
 

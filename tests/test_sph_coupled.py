@@ -140,3 +140,31 @@ def test_energy_gain_stops_every_rank_with_the_reason(shared_tmp, comm, monkeypa
         assert 0.9e-4 < s["end_time_s"] < 1.3e-4  # the step whose droplet passed 0.1 ms
         with h5py.File(out / "history.h5", "r") as f:
             assert not f.attrs["complete"] and f.attrs["status"] == "unstable"
+
+
+@pytest.mark.parametrize(
+    "case, dx_m, refused",
+    [
+        ("case5", 1.25e-4, True),  # (815.546 * 4 / 4740) * 1 = 0.688: gained energy at 0.47 ms
+        ("case5", 9.375e-5, False),  # 0.516: ran stable to 3 ms
+        ("case4", 1.25e-4, False),  # 0.326
+    ],
+)
+def test_a_contact_that_dimples_the_face_is_refused_up_front(case, dx_m, refused, capsys, comm):
+    from ancm_fenicsx.cli import main as cli_main
+    from ancm_fenicsx.runner import model_for
+    from ancm_fenicsx.sph_coupled import indentation_number
+
+    c = load_case(REPO / f"cases/{case}.toml", [f"sph.dx_m={dx_m}"])
+    s = c.substrate
+    expected = RHO * U0**2 / s.youngs_modulus_Pa * dx_m / s.h_top_m  # by hand
+    assert indentation_number(c) == pytest.approx(expected, rel=1e-12)
+    if not refused:
+        assert model_for("sph", c).name == "sph"
+        return
+    argv = ["run", str(REPO / f"cases/{case}.toml"), "--model", "sph", "--quiet"]
+    argv += ["--set", f"sph.dx_m={dx_m}", "--out", "/nonexistent/never-written"]
+    assert cli_main(argv) == 2
+    if comm.rank == 0:
+        err = capsys.readouterr().err
+        assert "indentation number" in err and "0.69" in err and "dx_m <= " in err

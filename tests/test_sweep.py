@@ -124,9 +124,9 @@ def test_plan_names_validates_and_refuses_bad_input():
 @pytest.mark.parametrize(
     "key, value, case1_dx, case5_dx",
     [
-        ("case5:sph.dx_m", 1.25e-4, 6.25e-5, 1.25e-4),  # case 5 only
+        ("case5:sph.dx_m", 9.375e-5, 6.25e-5, 9.375e-5),  # case 5 only
         ("case1:sph.dx_m", 1.25e-4, 1.25e-4, 6.25e-5),  # case 1 only
-        ("sph.dx_m", 1.25e-4, 1.25e-4, 1.25e-4),  # every case
+        ("sph.dx_m", 9.375e-5, 9.375e-5, 9.375e-5),  # every case (R0/12: case 5 is refused)
     ],
 )
 def test_plan_applies_per_case_overrides_to_that_case_only(key, value, case1_dx, case5_dx):
