@@ -96,7 +96,6 @@ class HistoryWriter:
         self.data["probes/uz"] = np.zeros((n_steps, len(probe_radius_m)))
         self.probe_radius_m = np.asarray(probe_radius_m, dtype=float)
         self.attrs = {key: _attr(value) for key, value in attrs.items()}
-        self._flushed = 0
         self.flush()
 
     def append(self, **values: float | np.ndarray) -> None:
@@ -144,7 +143,6 @@ class HistoryWriter:
             found = re.search(r"error message = '([^']*)'", str(err))
             why = found.group(1) if found else str(err).splitlines()[0][:200]
             raise OSError(errno.EIO, why, str(self.path)) from None
-        self._flushed = self.n
 
     def series(self, name: str) -> np.ndarray:
         """The stored rows of one dataset."""
@@ -169,7 +167,6 @@ class HistoryWriter:
         for name, array in rows.items():
             self.data[name][: array.shape[0]] = array
             self.n = array.shape[0]
-        self._flushed = 0
 
 
 def summarize(history: HistoryWriter, extra: dict[str, Any]) -> dict[str, Any]:

@@ -262,15 +262,18 @@ class _Run:
             return
         self.solver.set_time_step(saved_dt_s)  # (checks it against the stable limit again)
         self.dt = saved_dt_s
-        self.n_steps = int(math.ceil(self.case.run.end_time_s / saved_dt_s - 1e-9))
-        if self.case.run.max_steps is not None:
-            self.n_steps = min(self.n_steps, self.case.run.max_steps)
+        self.n_steps = self._step_count(saved_dt_s)
+
+    def _step_count(self, dt_s: float) -> int:
+        """Steps of ``dt_s`` to ``[run] end_time_s``, capped by ``[run] max_steps``."""
+        n = int(math.ceil(self.case.run.end_time_s / dt_s - 1e-9))
+        return n if self.case.run.max_steps is None else min(n, self.case.run.max_steps)
 
     def _restore(self, step: int, arrays: dict[str, np.ndarray]) -> None:
         """Continue from a checkpoint (collective: a state one rank cannot take stops all)."""
 
         def part(prefix: str) -> dict[str, np.ndarray]:
-            return {k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)}
+            return {k.removeprefix(prefix): v for k, v in arrays.items() if k.startswith(prefix)}
 
         why = ""
         try:
@@ -299,9 +302,7 @@ class _Run:
         dt = case.run.dt_s or solver.default_time_step(case.run.dt_safety)
         solver.set_time_step(dt)  # refuses a step above the limit, on every rank alike
         t_end = case.run.end_time_s
-        self.n_steps = int(math.ceil(t_end / dt - 1e-9))
-        if case.run.max_steps is not None:
-            self.n_steps = min(self.n_steps, case.run.max_steps)
+        self.n_steps = self._step_count(dt)
         if self.n_steps > _MAX_STEPS:  # (the history is held in memory: refuse, do not crash)
             raise CaseError(
                 f"{case.source}: [run] end_time_s = {t_end!r}: {self.n_steps:.3g} steps of "

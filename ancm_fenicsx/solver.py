@@ -412,6 +412,7 @@ class ExplicitSolver:
         self.dt_s = math.nan
         self._w_ext_acc = self._w_abs_acc = self._w_bv_acc = 0.0
         n_probes = self.probes.points_m.shape[0]
+        self._node_x: np.ndarray | None = None  # owned node coordinates, for checkpoints
         self._send = np.zeros(13 + n_probes)
         self._recv = np.zeros_like(self._send)
         self.probe_uz = np.zeros(n_probes)
@@ -504,11 +505,17 @@ class ExplicitSolver:
         scalars = [self.step_index, self._w_ext_acc, self._w_abs_acc, self._w_bv_acc]
         n_nodes = self.n_own // 3
         return {
-            "node_x_m": self.V.tabulate_dof_coordinates()[:n_nodes].copy(),
+            "node_x_m": self._owned_node_x_m(),
             "u": self.u.reshape(n_nodes, 3).copy(),
             "v": self.v_old.reshape(n_nodes, 3).copy(),
             "scalars": np.array(scalars + [self.state.energy_J, self.dt_s]),
         }
+
+    def _owned_node_x_m(self) -> np.ndarray:
+        """The coordinates [m] of this rank's owned nodes (tabulated once, at the first call)."""
+        if self._node_x is None:
+            self._node_x = self.V.tabulate_dof_coordinates()[: self.n_own // 3].copy()
+        return self._node_x
 
     def restore_state(self, saved: dict[str, np.ndarray]) -> None:
         """Continue from the :meth:`checkpoint_state` of the same mesh and time step
@@ -523,7 +530,7 @@ class ExplicitSolver:
         uv_all = np.concatenate(self.comm.allgather(np.hstack([saved["u"], saved["v"]])))
         if dt != self.dt_s:
             raise ValueError(f"the checkpoint's time step {dt!r} s is not this run's {self.dt_s!r}")
-        mine = self.V.tabulate_dof_coordinates()[: self.n_own // 3]
+        mine = self._owned_node_x_m()
         key_all, key_mine = _row_keys(x_all), _row_keys(mine)
         order = np.argsort(key_all)
         pos = np.minimum(np.searchsorted(key_all[order], key_mine), key_all.size - 1)

@@ -85,7 +85,8 @@ class SurfaceCoupling:
 
     def restore_state(self, saved: Mapping[str, npt.NDArray[Any]]) -> None:
         """Continue from a :meth:`checkpoint_state` of the same droplet and face."""
-        self.solver.restore_state({k[8:]: v for k, v in saved.items() if k.startswith("droplet/")})
+        mine = {k.removeprefix("droplet/"): v for k, v in saved.items() if k.startswith("droplet/")}
+        self.solver.restore_state(mine)
         last = saved.get("last_nodal_force_N")
         self._last_nodal = None if last is None else np.array(last, dtype=np.float64)
 

@@ -386,12 +386,19 @@ class DropletSolver:
             getattr(self, name)[...] = saved[name]
         t, n, have = (float(v) for v in saved["clock"])
         self.time_s, self.n_steps, self._have_rates = t, int(n), bool(have)
-        self._lists.restore_state({k[6:]: v for k, v in saved.items() if k.startswith("lists/")})
+        self._lists.restore_state(
+            {k.removeprefix("lists/"): v for k, v in saved.items() if k.startswith("lists/")}
+        )
         self._pairs_fresh = False  # the next drift moves the particles anyway
-        if self._nl_nbr is not self._lists.nbr:  # the list buffer grew in the rebuild
-            self._nl = NeighbourLists(self._lists.nbr, self._lists.count)
-            self._pairs = pair_lists(self._lists.nbr)
-            self._nl_nbr = self._lists.nbr
+        self._sync_list_views()
+
+    def _sync_list_views(self) -> None:
+        """After a build: new list views and pair buffers if the list buffer grew."""
+        lists = self._lists
+        if self._nl_nbr is not lists.nbr:
+            self._nl = NeighbourLists(lists.nbr, lists.count)
+            self._pairs = pair_lists(lists.nbr)
+            self._nl_nbr = lists.nbr
 
     # ------------------------------------------------------------------ rates
     def _ensure_neighbours(self) -> None:
@@ -407,10 +414,7 @@ class DropletSolver:
         for b in (self.rho_kg_m3, self.mass_kg, self.drho_kg_m3_s):
             permute(b, order, s1)
         permute(self.particle_id, order, si)
-        if self._nl_nbr is not lists.nbr:  # the list buffer grew
-            self._nl = NeighbourLists(lists.nbr, lists.count)
-            self._pairs = pair_lists(lists.nbr)
-            self._nl_nbr = lists.nbr
+        self._sync_list_views()
 
     def _density_rate(self) -> None:
         """First pass: ``d rho/dt`` at the current positions and velocities."""

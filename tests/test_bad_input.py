@@ -22,14 +22,12 @@ import math
 import tomllib
 
 import pytest
+from hypothesis import HealthCheck, given, settings  # python3-hypothesis (tools/install.sh)
+from hypothesis import strategies as st
 
 from ancm_fenicsx.cli import main as cli_main
 from ancm_fenicsx.config import SCHEMA, CaseError, load_case
 from tests.conftest import REPO
-
-hypothesis = pytest.importorskip("hypothesis")  # python3-hypothesis, installed by install.sh
-from hypothesis import HealthCheck, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
 
 BASE = tomllib.loads((REPO / "cases/case1.toml").read_text())
 KEYS = [(section, key) for section, keys in SCHEMA.items() for key in keys]
