@@ -76,12 +76,15 @@ _LoadModel = Literal["analytical", "table", "rigid-wall-table"]
 _Arrival = Literal["wetted-mean", "local", "none"]
 _Operator = Literal["structured", "assembled"]
 _Distribution = Literal["packed", "lattice"]
+_Geometry = Literal["3d", "axisymmetric"]
 _BOUNDARIES: tuple[str, ...] = get_args(_Boundary)
 _LOAD_MODELS: tuple[str, ...] = get_args(_LoadModel)
 _ARRIVALS: tuple[str, ...] = get_args(_Arrival)
 #: ``[run] operator`` values (see :mod:`ancm_fenicsx.operator`), the default first.
 OPERATORS: tuple[str, ...] = get_args(_Operator)
 _DISTRIBUTIONS: tuple[str, ...] = get_args(_Distribution)
+#: ``[substrate] geometry`` values (see :mod:`ancm_fenicsx.geometries`), the default first.
+GEOMETRIES: tuple[str, ...] = get_args(_Geometry)
 
 #: The paper's Fig. 5 times, ``[run] output_times_s`` when the file gives none.
 _FIG5_TIMES_S = [120e-6, 240e-6, 360e-6, 480e-6, 590e-6]
@@ -198,6 +201,12 @@ class Substrate(_Section):
         "largest graded in-plane element size [m] (0 or inf = no cap; resolved to inf)",
         inf=True,
     )
+    geometry: _Geometry = _key(
+        str,
+        "3d",
+        "'3d' (the block, Q1 hexahedra) or 'axisymmetric' (a cylinder of radius "
+        "min(length_m, width_m) / 2 and the same height, Q1 quadrilaterals in (r, z))",
+    )
 
 
 @_section("load")
@@ -262,7 +271,10 @@ class RunOptions(_Section):
     progress_interval_s: float = _key(float, 10.0, "wall-clock seconds between progress lines")
     bulk_viscosity: float = _key(float, 0.0, "linear bulk-viscosity coefficient b1 (0 = none)")
     operator: _Operator = _key(
-        str, "structured", "K u by 'structured' element kernels or 'assembled'"
+        str,
+        "structured",
+        "K u of the 3D block by 'structured' element kernels or 'assembled' (the axisymmetric "
+        "model always assembles its small matrix)",
     )
     max_steps: int | None = _key(int, 0, "largest number of time steps (0 -> None = no cap)")
     checkpoint_interval_s: float = _key(
@@ -575,6 +587,8 @@ def _check_substrate(v: _Values, fail: _Fail) -> None:
         fail("substrate", "boundary", f"must be one of {_BOUNDARIES}")
     if s["boundary_bottom"] not in ("",) + _BOUNDARIES:
         fail("substrate", "boundary_bottom", f"must be empty or one of {_BOUNDARIES}")
+    if s["geometry"] not in GEOMETRIES:
+        fail("substrate", "geometry", f"must be one of {GEOMETRIES}")
     if 2.0 * r0 >= min(s["length_m"], s["width_m"]):
         fail(
             "droplet",
@@ -629,6 +643,8 @@ def _check_run(v: _Values, fail: _Fail) -> None:
         fail("run", "progress_interval_s", "must be positive")
     if r["operator"] not in OPERATORS:
         fail("run", "operator", f"must be one of {OPERATORS}")
+    if r["quarter"] and s["geometry"] == "axisymmetric":
+        fail("run", "quarter", "has no meaning for [substrate] geometry = 'axisymmetric'")
     if r["max_steps"] < 0:
         fail("run", "max_steps", "must be positive, or 0 for no cap")
     if not r["checkpoint_interval_s"] >= 0:

@@ -55,7 +55,7 @@ class NodalForce:
         self._fn = dolfinx.fem.Function(V)
         self._vec = compat.petsc_vector(self._fn)
         self.local = self._fn.x.array
-        self.owned = self.local[: V.dofmap.index_map.size_local * 3]
+        self.owned = self.local[: V.dofmap.index_map.size_local * V.dofmap.index_map_bs]
 
     def zero(self) -> None:
         self.local[:] = 0.0
@@ -119,6 +119,25 @@ class ImpactFace:
             return np.zeros((0, 4), dtype=np.int64), np.zeros((0, 4, 2))
         return np.asarray(nodes, dtype=np.int64), np.ascontiguousarray(xys, dtype=float)
 
+    def quadrature_rule(self, degree: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Gauss points on this rank's impact quadrilaterals (see :class:`FaceQuadrature`).
+
+        Returns:
+            The points' (x, y) [m] (n_q, 2), the z-dofs of each point's quadrilateral
+            (n_q, 4) and the weights N_a(xi_q) |J_q| w_q [m^2] (n_q, 4).
+        """
+        shape, d_xi, d_eta, wq = face_gauss_rule(degree)
+        points, dofs, weights = [], [], []
+        for on_face, xy in zip(self.quads, self.quad_xy_m, strict=True):
+            jx, jy = d_xi @ xy, d_eta @ xy
+            det = np.abs(jx[:, 0] * jy[:, 1] - jx[:, 1] * jy[:, 0])
+            points.append(shape @ xy)
+            dofs.append(np.repeat(on_face[None, :] * 3 + 2, len(wq), axis=0))
+            weights.append(shape * (det * wq)[:, None])
+        if not points:
+            return np.zeros((0, 2)), np.zeros((0, 4), dtype=np.int64), np.zeros((0, 4))
+        return np.concatenate(points), np.concatenate(dofs), np.concatenate(weights)
+
     def gather(self, u_owned: np.ndarray, v_owned: np.ndarray, out: np.ndarray) -> None:
         """(u, v) of the owned face nodes into ``out`` (n, 6) [m, m/s]."""
         for c in range(3):
@@ -134,30 +153,21 @@ class ImpactFace:
 class FaceQuadrature:
     """Gauss points on the impact face and the operator that turns pressures there into forces.
 
-    For every impact-face quadrilateral of a cell owned by this rank, ``n x n`` Gauss-Legendre
-    points (n = (degree + 2) // 2, the rule basix uses for that degree) are mapped by the face's
-    bilinear map. The nodal force of a pressure p_q at the points is
-    f_a = sum_q N_a(xi_q) |J_q| w_q p_q on the z-dofs of the face's four nodes: the same vector
-    dolfinx assembles from ``p e_z . w ds`` at that quadrature degree (a test checks this).
+    The face gives the rule (``face.quadrature_rule(degree)``). On the 3D block's face
+    (:class:`ImpactFace`): for every impact-face quadrilateral of a cell owned by this rank,
+    ``n x n`` Gauss-Legendre points (n = (degree + 2) // 2, the rule basix uses for that
+    degree) mapped by the face's bilinear map; the nodal force of a pressure p_q at the points
+    is f_a = sum_q N_a(xi_q) |J_q| w_q p_q on the z-dofs of the face's four nodes: the same
+    vector dolfinx assembles from ``p e_z . w ds`` at that quadrature degree (a test checks
+    this). The axisymmetric face integrates over its segments with the weight 2 pi r
+    (:class:`~ancm_fenicsx.axisymmetric.AxisymmetricFace`).
     """
 
-    def __init__(self, face: ImpactFace, degree: int):
-        shape, d_xi, d_eta, wq = face_gauss_rule(degree)
-        points, dofs, weights = [], [], []
-        for on_face, xy in zip(face.quads, face.quad_xy_m, strict=True):
-            jx, jy = d_xi @ xy, d_eta @ xy
-            det = np.abs(jx[:, 0] * jy[:, 1] - jx[:, 1] * jy[:, 0])
-            points.append(shape @ xy)
-            dofs.append(np.repeat(on_face[None, :] * 3 + 2, len(wq), axis=0))
-            weights.append(shape * (det * wq)[:, None])
-        if points:
-            self.points_xy = np.ascontiguousarray(np.concatenate(points))
-            self.dofs = np.ascontiguousarray(np.concatenate(dofs), dtype=np.int64)
-            self.weights = np.ascontiguousarray(np.concatenate(weights))
-        else:
-            self.points_xy = np.zeros((0, 2))
-            self.dofs = np.zeros((0, 4), dtype=np.int64)
-            self.weights = np.zeros((0, 4))
+    def __init__(self, face, degree: int):
+        points, dofs, weights = face.quadrature_rule(degree)
+        self.points_xy = np.ascontiguousarray(points, dtype=float)
+        self.dofs = np.ascontiguousarray(dofs, dtype=np.int64)
+        self.weights = np.ascontiguousarray(weights, dtype=float)
         self.radius_m = np.ascontiguousarray(np.hypot(self.points_xy[:, 0], self.points_xy[:, 1]))
         self.pressure = np.zeros(self.radius_m.size)
 
@@ -171,5 +181,5 @@ class FaceQuadrature:
 def _scatter_face(dofs, weights, pressure, out):  # pragma: no cover - numba
     for q in range(dofs.shape[0]):
         p = pressure[q]
-        for a in range(4):
+        for a in range(dofs.shape[1]):
             out[dofs[q, a]] += weights[q, a] * p

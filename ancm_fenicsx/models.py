@@ -41,6 +41,7 @@ class Model:
             runs (e.g. its load).
         check: refuses a case the model cannot run (raises
             :class:`~ancm_fenicsx.config.CaseError`), called before any collective.
+        geometries: the ``[substrate] geometry`` values the model runs on.
     """
 
     name: str
@@ -53,6 +54,7 @@ class Model:
     line_style: str = "--"
     case_overrides: tuple[tuple[str, object], ...] = ()
     check: Callable[[object], None] = lambda case: None
+    geometries: tuple[str, ...] = ("3d",)
 
     def case_for(self, case):
         """The case as this model runs it (its ``case_overrides`` applied)."""
@@ -71,7 +73,17 @@ def register(model: Model) -> Model:
     return model
 
 
-register(Model("ancm", FaceLoad, "ANCM: eqs. (2)-(3) on the undeformed face (the paper's)"))
+#: a load p(r, t) on the undeformed face runs on the axisymmetric substrate too
+_ANY_GEOMETRY = ("3d", "axisymmetric")
+
+register(
+    Model(
+        "ancm",
+        FaceLoad,
+        "ANCM: eqs. (2)-(3) on the undeformed face (the paper's)",
+        geometries=_ANY_GEOMETRY,
+    )
+)
 register(
     Model(
         "ancm-rw",
@@ -80,6 +92,7 @@ register(
         case_overrides=(("load.model", "rigid-wall-table"),),
         smoothed_force=True,  # the table carries the droplet's lattice-layer spikes, as SPH does
         line_style="-.",
+        geometries=_ANY_GEOMETRY,
     )
 )
 register(

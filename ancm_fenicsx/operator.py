@@ -118,20 +118,22 @@ class AssembledOperator(StiffnessOperator):
     """K as a dolfinx-assembled PETSc matrix; :meth:`apply` is ``K.mult``."""
 
     name = "assembled"
+    #: the UFL bilinear form of K: ``(V, mu, kappa, volumetric_integration) -> form``
+    elasticity_form = staticmethod(_elasticity_form)
 
     def __init__(self, u_fn, mu: float, kappa: float, volumetric_integration: str = "reduced"):
         V = u_fn.function_space
         self.u_vec = compat.petsc_vector(u_fn)
         self.K = dolfinx.fem.petsc.assemble_matrix(
-            dolfinx.fem.form(_elasticity_form(V, mu, kappa, volumetric_integration))
+            dolfinx.fem.form(self.elasticity_form(V, mu, kappa, volumetric_integration))
         )
         self.K.assemble()
         self.out_vec = self.K.createVecLeft()
         self._out = self.out_vec.array
-        self._n_cells = n_cells = V.mesh.topology.index_map(3).size_local
+        self._n_cells = n_cells = V.mesh.topology.index_map(V.mesh.topology.dim).size_local
         self._cell_dofs = np.array(
             [V.dofmap.cell_dofs(c) for c in range(n_cells)], dtype=np.int64
-        ).reshape(n_cells, 8)
+        ).reshape(n_cells, -1)
         self._init_bulk_viscosity(V)
 
     def set_bulk_viscosity(self, coeff_m3_s) -> None:

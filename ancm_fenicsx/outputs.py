@@ -260,16 +260,6 @@ def _xdmf_times(path: Path, comm) -> set[str]:
     return comm.bcast(times, root=0)
 
 
-def _von_mises(u, shear_modulus_Pa: float):
-    """sqrt(3/2 s : s) of the deviatoric stress s = 2 mu dev(eps(u)) (UFL)."""
-    import ufl
-
-    e = ufl.sym(ufl.grad(u))
-    dev = e - ufl.tr(e) / 3.0 * ufl.Identity(3)
-    s = 2.0 * shear_modulus_Pa * dev
-    return ufl.sqrt(1.5 * ufl.inner(s, s))
-
-
 class FieldOutputs:
     """``fields.xdmf`` (displacement, von Mises) and ``section.h5`` at the output times.
 
@@ -292,7 +282,7 @@ class FieldOutputs:
         V0 = compat.scalar_space(solver.mesh, "DG", 0)
         self.vm = dolfinx.fem.Function(V0, name="von_mises")
         self.vm_expr = dolfinx.fem.Expression(
-            _von_mises(self.u, solver.material.shear_modulus_Pa), compat.interpolation_points(V0)
+            solver.von_mises(self.u), compat.interpolation_points(V0)
         )
         # the file is open only while an output is written, so a run killed in between leaves
         # a valid fields.h5 behind (an HDF5 file left open is unreadable)
@@ -307,10 +297,16 @@ class FieldOutputs:
             min(3.0 * r0, 0.49 * sub.width_m),
             min(2.0 * r0, 0.99 * sub.height_m),
             0.5 * sub.h_top_m,
-            solver.quarter,
+            solver.section_half,
         )
         self.section = SectionSampler(
-            solver.mesh, solver.comm, *grid, out / "section.h5", resume_count=resume_count
+            solver.mesh,
+            solver.comm,
+            *grid,
+            out / "section.h5",
+            resume_count=resume_count,
+            to_mesh_points=solver.section_points_m,
+            components=solver.section_components,
         )
         self.times_s: list[float] = []
 

@@ -20,7 +20,8 @@ class PointLocator:
 
     Args:
         mesh: the substrate mesh.
-        points_m: (n, 3) points [m], the same on every rank.
+        points_m: (n, 3) points [m], the same on every rank (the third coordinate 0 on a 2D
+            mesh).
         what: how the points are named in the error for points outside the mesh.
 
     Attributes:
@@ -36,8 +37,9 @@ class PointLocator:
         comm: MPI.Comm = mesh.comm
         self.points_m = np.asarray(points_m, dtype=float).reshape(-1, 3)
         n = self.points_m.shape[0]
-        n_owned_cells = mesh.topology.index_map(3).size_local
-        tree = compat.bounding_box_tree(mesh, 3, np.arange(n_owned_cells, dtype=np.int32))
+        tdim = mesh.topology.dim
+        n_owned_cells = mesh.topology.index_map(tdim).size_local
+        tree = compat.bounding_box_tree(mesh, tdim, np.arange(n_owned_cells, dtype=np.int32))
         found = compat.colliding_cells(mesh, tree, self.points_m) if n else []
         claim = np.array([comm.rank if len(c) else comm.size for c in found], dtype=np.int64)
         self.owner = np.zeros(n, dtype=np.int64)

@@ -19,17 +19,16 @@ import dolfinx
 import numpy as np
 from mpi4py import MPI
 
-from meshes.substrate import build_substrate_mesh
-
 from . import __version__
 from .checkpoint import CheckpointError, CheckpointStore, OutputWriteError, RunLock, run_spec
 from .config import Case, CaseError
+from .geometries import SOLVERS
 from .load import AnalyticalLoad, PressureLoad, case_pressure_load
 from .loading import Loading, LoadingContext
 from .models import MODELS, Model
 from .outputs import FieldOutputs, HistoryWriter, summarize, write_summary
 from .results import peak_force
-from .solver import ExplicitSolver, StepDiagnostics
+from .solver import StepDiagnostics
 
 __all__ = ["RunInterrupted", "StopFlag", "build_solver", "health_check", "run"]
 
@@ -72,12 +71,18 @@ def model_for(name: str | Model, case: Case) -> Model:
         raise CaseError(f"unknown model {name!r}: choose from {', '.join(MODELS)}")
     if model.full_model_only and case.run.quarter:
         raise CaseError(f"{case.source}: the {model.name} model runs on the full substrate only")
+    if case.substrate.geometry not in model.geometries:
+        raise CaseError(
+            f"{case.source}: [substrate] geometry = {case.substrate.geometry!r}: the "
+            f"{model.name} model runs on {' or '.join(map(repr, model.geometries))} only"
+        )
     model.check(model.case_for(case))
     return model
 
 
 def build_solver(case: Case, comm: MPI.Comm, mesh_data=None):
-    """Mesh and solver of a case (collective).
+    """Mesh and solver of a case (collective): the solver class of its ``[substrate]
+    geometry`` (:data:`~ancm_fenicsx.geometries.SOLVERS`).
 
     Args:
         mesh_data: ``(mesh, facet_tags, info)`` of this case's substrate to reuse (e.g. to time
@@ -87,22 +92,9 @@ def build_solver(case: Case, comm: MPI.Comm, mesh_data=None):
         The :class:`~ancm_fenicsx.solver.ExplicitSolver` and the mesh's
         :class:`~meshes.substrate.MeshInfo`.
     """
-    s = case.substrate
-    if mesh_data is None:
-        mesh_data = build_substrate_mesh(
-            comm,
-            s.length_m,
-            s.width_m,
-            s.height_m,
-            s.h_top_m,
-            s.h_bottom_m,
-            case.run.quarter,
-            grading_start_m=s.grading_start_m,
-            grading_ratio=s.grading_ratio,
-            h_side_m=s.h_side_m,
-        )
-    mesh, facet_tags, info = mesh_data
-    return ExplicitSolver.from_case(mesh, facet_tags, case), info
+    solver_class = SOLVERS[case.substrate.geometry]
+    mesh, facet_tags, info = mesh_data or solver_class.build_mesh(case, comm)
+    return solver_class.from_case(mesh, facet_tags, case), info
 
 
 #: the most steps a run may take (its history is held in memory, 20 series x 8 B a step)
@@ -295,8 +287,7 @@ class _Run:
         case, solver, info, st = self.case, self.solver, self.info, self.solver.stable
         mat = solver.material
         self.say(
-            f"[{self.model.name}] {case.case.name}: {'quarter' if solver.quarter else 'full'} "
-            f"model, {info.n_cells_global:,} hexahedra ({info.nx} x {info.ny} x {info.nz}), "
+            f"[{self.model.name}] {case.case.name}: {info.describe()}, "
             f"{solver.n_dofs_global:,} dofs on {self.comm.size} rank(s)"
         )
         dt = case.run.dt_s or solver.default_time_step(case.run.dt_safety)

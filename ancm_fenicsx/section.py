@@ -61,6 +61,9 @@ class SectionSampler:
         y_m: grid abscissae [m].
         z_m: grid depths [m].
         path: the HDF5 file rank 0 writes.
+        to_mesh_points: maps the grid's (y, z) arrays to the mesh points (n, 3) ((0, y, z)
+            when None; (y, z, 0) in the (r, z) plane of an axisymmetric model).
+        components: the displacement components sampled as (u_y, u_z).
     """
 
     def __init__(
@@ -71,12 +74,18 @@ class SectionSampler:
         z_m: np.ndarray,
         path: Path,
         resume_count: int | None = None,
+        to_mesh_points=None,
+        components: tuple[int, int] = (1, 2),
     ):
         self.comm = comm
         self.y_m = np.asarray(y_m, dtype=float)
         self.z_m = np.asarray(z_m, dtype=float)
+        self.components = components
         Y, Z = np.meshgrid(self.y_m, self.z_m)  # (n_z, n_y)
-        points = np.column_stack([np.zeros(Y.size), Y.ravel(), Z.ravel()])
+        if to_mesh_points is None:
+            points = np.column_stack([np.zeros(Y.size), Y.ravel(), Z.ravel()])
+        else:
+            points = to_mesh_points(Y.ravel(), Z.ravel())
         where = PointLocator(mesh, points, "section points")
         self._index = where.mine
         self._points = points[where.mine]
@@ -119,8 +128,8 @@ class SectionSampler:
         if self._index.size:
             uv = u.eval(self._points, self._cells).reshape(self._index.size, -1)
             vm = von_mises.eval(self._points, self._cells).reshape(self._index.size)
-            self._local[0, self._index] = uv[:, 1]
-            self._local[1, self._index] = uv[:, 2]
+            self._local[0, self._index] = uv[:, self.components[0]]
+            self._local[1, self._index] = uv[:, self.components[1]]
             self._local[2, self._index] = vm
         self.comm.Reduce(self._local, self._global, op=MPI.SUM, root=0)
         if self.comm.rank == 0:

@@ -58,7 +58,7 @@ import ufl
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from meshes.substrate import FACET_TAGS
+from meshes.substrate import FACET_TAGS, build_substrate_mesh
 
 from . import compat
 from .face import ImpactFace
@@ -239,32 +239,39 @@ def free_dofs(V, options: SolverOptions) -> np.ndarray:
 
 
 def smallest_edge_m(mesh) -> float:
-    """The smallest cell extent along x, y or z over all ranks [m]."""
-    cells = compat.cell_geometry_nodes(mesh)[: mesh.topology.index_map(3).size_local]
-    xc = mesh.geometry.x[cells]  # (n_cells, 8, 3)
+    """The smallest cell extent along any coordinate axis over all ranks [m]."""
+    n_cells = mesh.topology.index_map(mesh.topology.dim).size_local
+    cells = compat.cell_geometry_nodes(mesh)[:n_cells]
+    xc = mesh.geometry.x[cells][:, :, : mesh.geometry.dim]  # (n_cells, nodes, gdim)
     spans = xc.max(axis=1) - xc.min(axis=1)
     local = spans.min(initial=math.inf) if spans.size else math.inf
     return float(mesh.comm.allreduce(local, MPI.MIN))
 
 
 class ProbeSet:
-    """u_z at points of the substrate, evaluated by the rank that owns each point: the
-    trilinear interpolation weights of the 8 z-dofs of its cell, found once."""
+    """u_z (the last displacement component) at points of the substrate, evaluated by the rank
+    that owns each point: the interpolation weights of the z-dofs of its cell, found once.
+
+    Args:
+        V: the displacement space (z is its last component: (x, y, z) or (r, z)).
+        points_m: (n, 3) points in the mesh's coordinates (the third 0 for a 2D mesh) [m].
+    """
 
     def __init__(self, V, points_m: np.ndarray | None):
         pts = np.zeros((0, 3)) if points_m is None else np.asarray(points_m, float)
         self.points_m = pts.reshape(-1, 3)
         n = self.points_m.shape[0]
         where = PointLocator(V.mesh, self.points_m, "probe points")
-        self.dofs = np.full((n, 8), -1, dtype=np.int64)
-        self.weights = np.zeros((n, 8))
+        bs, n_cell_nodes = V.dofmap.index_map_bs, V.dofmap.cell_dofs(0).size
+        self.dofs = np.full((n, n_cell_nodes), -1, dtype=np.int64)
+        self.weights = np.zeros((n, n_cell_nodes))
         scratch = dolfinx.fem.Function(V)
         for i, cell in zip(where.mine, where.cells, strict=True):
             for j, node in enumerate(V.dofmap.cell_dofs(cell)):
                 scratch.x.array[:] = 0.0
-                scratch.x.array[3 * node + 2] = 1.0
-                self.dofs[i, j] = 3 * node + 2
-                self.weights[i, j] = scratch.eval(self.points_m[i : i + 1], [cell])[2]
+                scratch.x.array[bs * node + bs - 1] = 1.0
+                self.dofs[i, j] = bs * node + bs - 1
+                self.weights[i, j] = scratch.eval(self.points_m[i : i + 1], [cell])[bs - 1]
 
     def values(self, u_local: np.ndarray, out: np.ndarray) -> None:
         """This rank's share of u_z at the probes into ``out`` (sum over ranks = the values)."""
@@ -355,11 +362,25 @@ class ExplicitSolver:
         self.symmetry_factor = 4.0 if options.quarter else 1.0
         V = self.V = compat.vector_space(mesh, "Lagrange", 1)
         imap = V.dofmap.index_map
-        self.n_own = imap.size_local * 3
-        self.n_dofs_global = imap.size_global * 3
-        self.n_cells_global = mesh.topology.index_map(3).size_global
-        mat = material
+        self.bs = V.dofmap.index_map_bs  # displacement components per node
+        self.n_own = imap.size_local * self.bs
+        self.n_dofs_global = imap.size_global * self.bs
+        self.n_cells_global = mesh.topology.index_map(mesh.topology.dim).size_global
         self.u_fn = dolfinx.fem.Function(V, name="displacement")
+        self._discretise()
+        self.h_min_m = smallest_edge_m(mesh)
+        self.probes = ProbeSet(V, probe_points_m)
+        self.probe_points_m = self.probes.points_m
+        self._allocate()
+        self.stable = self._stable_step()
+
+    #: the ``[substrate] geometry`` this solver discretises
+    geometry = "3d"
+
+    def _discretise(self) -> None:
+        """The operator K, the lumped mass, the dashpots, the free dofs and the impact face of
+        the Q1 hexahedral block (a subclass discretises another geometry)."""
+        V, mat, options = self.V, self.material, self.options
         self.op = make_operator(
             options.operator,
             self.u_fn,
@@ -371,14 +392,9 @@ class ExplicitSolver:
         self.m = lumped_mass(V, mat.density_kg_m3)
         absorbing = [FACET_TAGS["side"]] if options.boundary_sides == "absorbing" else []
         absorbing += [FACET_TAGS["bottom"]] if options.boundary_bottom == "absorbing" else []
-        self.c = dashpot_diagonal(V, facet_tags, mat, absorbing)
+        self.c = dashpot_diagonal(V, self.facet_tags, mat, absorbing)
         self.free = free_dofs(V, options)
-        self.face = ImpactFace(V, facet_tags)
-        self.h_min_m = smallest_edge_m(mesh)
-        self.probes = ProbeSet(V, probe_points_m)
-        self.probe_points_m = self.probes.points_m
-        self._allocate()
-        self.stable = self._stable_step()
+        self.face = ImpactFace(V, self.facet_tags)
 
     @classmethod
     def from_case(cls, mesh, facet_tags, case) -> ExplicitSolver:
@@ -388,6 +404,44 @@ class ExplicitSolver:
         radii = np.asarray(case.run.probe_radii_m, dtype=float)
         probes = np.column_stack([radii, np.zeros_like(radii), np.zeros_like(radii)])
         return cls(mesh, facet_tags, material, SolverOptions.from_case(case), probes)
+
+    @staticmethod
+    def build_mesh(case, comm):
+        """``(mesh, facet_tags, info)`` of a case's block (:mod:`meshes.substrate`)."""
+        s = case.substrate
+        return build_substrate_mesh(
+            comm,
+            s.length_m,
+            s.width_m,
+            s.height_m,
+            s.h_top_m,
+            s.h_bottom_m,
+            case.run.quarter,
+            grading_start_m=s.grading_start_m,
+            grading_ratio=s.grading_ratio,
+            h_side_m=s.h_side_m,
+        )
+
+    # ------------------------------------------------------------------ field outputs
+    #: the section of ``section.h5`` covers y >= 0 only
+    @property
+    def section_half(self) -> bool:
+        return self.quarter
+
+    @staticmethod
+    def section_points_m(y_m: np.ndarray, z_m: np.ndarray) -> np.ndarray:
+        """The mesh points (n, 3) of section points (y, z) on the plane x = 0."""
+        return np.column_stack([np.zeros(y_m.size), y_m, z_m])
+
+    #: the displacement components sampled as (u_y, u_z) on the section
+    section_components = (1, 2)
+
+    def von_mises(self, u):
+        """sqrt(3/2 s : s) of the deviatoric stress s = 2 mu dev(eps(u)) (UFL)."""
+        e = ufl.sym(ufl.grad(u))
+        dev = e - ufl.tr(e) / 3.0 * ufl.Identity(3)
+        s = 2.0 * self.material.shear_modulus_Pa * dev
+        return ufl.sqrt(1.5 * ufl.inner(s, s))
 
     def _bulk_viscosity_coefficient(self, vol_m3, area_m2):
         """c_e = b1 rho c_p L_e V_e with L_e = V_e / A_max (see the module docstring)."""
@@ -428,7 +482,7 @@ class ExplicitSolver:
         # a partition-independent pseudo-random start vector, a function of the coordinates
         scale = 1.0 / max(self.h_min_m, 1e-300)
         seed = (xyz[:, :, None] * scale * np.array([12.9898, 78.233, 37.719])[:, None]).sum(1)
-        seed = seed + np.arange(3)[None, :] * 4.1414
+        seed = seed + np.arange(self.bs)[None, :] * 4.1414
         x = self.u_fn.x.array  # use the (zero) displacement as scratch, restored below
         x[: self.n_own] = (np.sin(seed.ravel()) * 43758.5453) % 1.0 - 0.5
         x[: self.n_own] *= self.free
@@ -503,18 +557,18 @@ class ExplicitSolver:
         rank's owned nodes with their coordinates, the step index, the work integrals and the
         last energy (the same on every rank)."""
         scalars = [self.step_index, self._w_ext_acc, self._w_abs_acc, self._w_bv_acc]
-        n_nodes = self.n_own // 3
+        n_nodes = self.n_own // self.bs
         return {
             "node_x_m": self._owned_node_x_m(),
-            "u": self.u.reshape(n_nodes, 3).copy(),
-            "v": self.v_old.reshape(n_nodes, 3).copy(),
+            "u": self.u.reshape(n_nodes, self.bs).copy(),
+            "v": self.v_old.reshape(n_nodes, self.bs).copy(),
             "scalars": np.array(scalars + [self.state.energy_J, self.dt_s]),
         }
 
     def _owned_node_x_m(self) -> np.ndarray:
         """The coordinates [m] of this rank's owned nodes (tabulated once, at the first call)."""
         if self._node_x is None:
-            self._node_x = self.V.tabulate_dof_coordinates()[: self.n_own // 3].copy()
+            self._node_x = self.V.tabulate_dof_coordinates()[: self.n_own // self.bs].copy()
         return self._node_x
 
     def restore_state(self, saved: dict[str, np.ndarray]) -> None:
@@ -535,10 +589,10 @@ class ExplicitSolver:
         order = np.argsort(key_all)
         pos = np.minimum(np.searchsorted(key_all[order], key_mine), key_all.size - 1)
         rows = order[pos]
-        if key_all.size != self.n_dofs_global // 3 or np.any(key_all[rows] != key_mine):
+        if key_all.size != self.n_dofs_global // self.bs or np.any(key_all[rows] != key_mine):
             raise ValueError("the checkpoint holds another mesh")
-        self.u[:] = uv_all[rows, :3].ravel()
-        self.v_old[:] = uv_all[rows, 3:].ravel()
+        self.u[:] = uv_all[rows, : self.bs].ravel()
+        self.v_old[:] = uv_all[rows, self.bs :].ravel()
         self.u_fn.x.scatter_forward()
         self.step_index = int(step)
         self.t_s = self.step_index * self.dt_s

@@ -25,8 +25,15 @@ import numpy as np
 
 __all__ = ["FACET_TAGS", "MeshInfo", "build_substrate_mesh", "graded_lines", "layer_heights"]
 
-#: Facet tags of the substrate block.
-FACET_TAGS: dict[str, int] = {"impact": 1, "bottom": 2, "side": 3, "symmetry_x": 4, "symmetry_y": 5}
+#: Facet tags of the substrate block (``axis``: r = 0 of the axisymmetric model).
+FACET_TAGS: dict[str, int] = {
+    "impact": 1,
+    "bottom": 2,
+    "side": 3,
+    "symmetry_x": 4,
+    "symmetry_y": 5,
+    "axis": 6,
+}
 
 
 @dataclass(frozen=True)
@@ -47,6 +54,21 @@ class MeshInfo:
     x_lines_m: tuple[float, ...] = ()
     y_lines_m: tuple[float, ...] = ()
     grading_start_m: float = math.inf
+    #: ``"3d"`` (hexahedra, nx x ny x nz) or ``"axisymmetric"`` (quadrilaterals in (r, z),
+    #: nx radial columns x nz layers, ny = 1)
+    geometry: str = "3d"
+
+    def describe(self) -> str:
+        """One line for the run's log, e.g. ``full model, 403,200 hexahedra (120 x 120 x 28)``."""
+        if self.geometry == "axisymmetric":
+            return (
+                f"axisymmetric model, {self.n_cells_global:,} quadrilaterals ({self.nx} x "
+                f"{self.nz} in r, z)"
+            )
+        return (
+            f"{'quarter' if self.quarter else 'full'} model, {self.n_cells_global:,} hexahedra "
+            f"({self.nx} x {self.ny} x {self.nz})"
+        )
 
 
 def graded_lines(

@@ -32,7 +32,15 @@ RUNS = {
     "ancm": (COARSE, 2e-4, 37, 1e-12),  # 37: between the 2nd and 3rd field output
     "ancm-ga": (COARSE, 1.2e-3, 150, 1e-12),  # before the momentum bound acts (~0.9 ms)
     "sph": (SPH_COARSE, 1.5e-4, 61, 1e-10),  # 61: inside the droplet's first contact
+    # the axisymmetric substrate, stopped between the 2nd and 3rd field output
+    "ancm-axisymmetric": ([*COARSE, 'substrate.geometry="axisymmetric"'], 2e-4, 37, 1e-12),
 }
+#: run labels that are not model names
+_MODEL_OF = {"ancm-axisymmetric": "ancm"}
+
+
+def _model(label: str) -> str:
+    return _MODEL_OF.get(label, label)
 
 
 def _case(model: str, extra=()):
@@ -91,7 +99,8 @@ def reference(tmp_path_factory):
     def get(model):
         if model not in done:
             out = root / model
-            run(_case(model, ["run.checkpoint_interval_s=0"]), model, out, comm, verbose=False)
+            case = _case(model, ["run.checkpoint_interval_s=0"])
+            run(case, _model(model), out, comm, verbose=False)
             done[model] = out
         return done[model]
 
@@ -107,7 +116,7 @@ def _interrupted(model, out, comm, monkeypatch, extra=()):
         _stop_after(m, comm, RUNS[model][2])
         case = _case(model, ["run.checkpoint_interval_s=inf", *extra])
         with pytest.raises(RunInterrupted, match="continue with --restart"):
-            run(case, model, out, comm, verbose=False)
+            run(case, _model(model), out, comm, verbose=False)
     return RUNS[model][2] + 1  # the checkpoint is after the step that saw the signal
 
 
@@ -119,7 +128,7 @@ def test_restart_equals_uninterrupted(shared_tmp, comm, monkeypatch, reference, 
         partial = _history(out)
         assert partial["attrs"]["status"] == "interrupted"
         assert partial["time"].size == n_done
-    s = run(_case(model), model, out, comm, verbose=False, restart=True)
+    s = run(_case(model), _model(model), out, comm, verbose=False, restart=True)
     assert s["complete"] and s["restarted_at_step"] == n_done
     ref = reference(model)
     if comm.rank == 0:
