@@ -1,11 +1,16 @@
 """The substrate as an axisymmetric solid: the same physics in (r, z), in seconds.
 
 For a normal impact the load p(r, t) and the block's response are axisymmetric but for the
-block's square outline. ``[substrate] geometry = "axisymmetric"`` replaces the block by the
-cylinder of radius min(length, width) / 2 and the same height (the square's corners, 21 % of
-its area and all beyond the inscribed circle, are left out; within 3 ms the waves that reach
-them are the P waves, which the side dashpots absorb in either shape) and discretises the
-(r, z) section (:mod:`meshes.axisymmetric`) with Q1 quadrilaterals on the 3D block's lines.
+block's square outline. ``[substrate] geometry = "axisymmetric"`` replaces the block by a
+cylinder of the same height and discretises the (r, z) section (:mod:`meshes.axisymmetric`)
+with Q1 quadrilaterals on the 3D block's lines. The cylinder's radius
+(``[substrate] axisymmetric_radius``, :func:`cylinder_radius_m`) is by default that of the
+same cross-section area, sqrt(L W / pi) = 8.46 mm for the paper's 15 mm block: the same mass
+and the same absorbing bottom and side areas. It matters for the slow part of the response:
+case 1 at 125 um against the 3D block, the 0.1 ms-averaged probe histories at r = 0.5-2 mm
+differ by 1.4-1.8 % (L2, 3 ms) with the equal-area cylinder and by 5.3-7.4 % with the
+inscribed one (radius L / 2; the circumscribed one: 7.1-10.4 %), the difference nearly the
+same at every radius: the block's overall settlement on its dashpots (docs/axisymmetric.md).
 
 Weak form (torsionless axisymmetry, displacement (u_r, u_z)): with the 3 x 3 strain
 
@@ -54,6 +59,7 @@ __all__ = [
     "AxisymmetricSolver",
     "axisymmetric_elasticity_form",
     "axisymmetric_strain",
+    "cylinder_radius_m",
     "mean_dilatation",
 ]
 
@@ -242,11 +248,22 @@ class AxisymmetricFace:
         return points, dofs, weights
 
 
+def cylinder_radius_m(substrate) -> float:
+    """The radius of a case's axisymmetric cylinder [m] (``[substrate] axisymmetric_radius``):
+    ``"equal-area"`` sqrt(L W / pi), the block's cross-section (hence its mass and its bottom
+    and side dashpot areas: the square's perimeter over its area equals the circle's), or
+    ``"inscribed"`` min(L, W) / 2."""
+    if substrate.axisymmetric_radius == "inscribed":
+        return 0.5 * min(substrate.length_m, substrate.width_m)
+    return math.sqrt(substrate.length_m * substrate.width_m / math.pi)
+
+
 class AxisymmetricSolver(ExplicitSolver):
     """:class:`~ancm_fenicsx.solver.ExplicitSolver` on the (r, z) section (see the module
     docstring); constructed, stepped and checkpointed the same way."""
 
     geometry = "axisymmetric"
+    relative_cost = 0.01  # case 1: 1.1 s against 105 s for the full block (2 ranks)
     section_components = (0, 1)  # (u_r, u_z) = (u_y, u_z) on the ray x = 0, y >= 0
 
     def _discretise(self) -> None:
@@ -304,16 +321,15 @@ class AxisymmetricSolver(ExplicitSolver):
     @staticmethod
     def build_mesh(case, comm):
         """``(mesh, facet_tags, info)`` of the case's cylinder (:mod:`meshes.axisymmetric`)."""
-        s = case.substrate
         return build_axisymmetric_mesh(
             comm,
-            0.5 * min(s.length_m, s.width_m),
-            s.height_m,
-            s.h_top_m,
-            s.h_bottom_m,
-            grading_start_m=s.grading_start_m,
-            grading_ratio=s.grading_ratio,
-            h_side_m=s.h_side_m,
+            cylinder_radius_m(case.substrate),
+            case.substrate.height_m,
+            case.substrate.h_top_m,
+            case.substrate.h_bottom_m,
+            grading_start_m=case.substrate.grading_start_m,
+            grading_ratio=case.substrate.grading_ratio,
+            h_side_m=case.substrate.h_side_m,
         )
 
     @property

@@ -13,6 +13,7 @@ import numpy as np
 __all__ = [
     "DOLFINX_VERSION",
     "bounding_box_tree",
+    "candidate_cells",
     "cell_geometry_nodes",
     "colliding_cells",
     "interpolation_points",
@@ -67,11 +68,19 @@ def bounding_box_tree(mesh, dim: int, entities: np.ndarray):
     return dolfinx.geometry.BoundingBoxTree(mesh, dim, entities)
 
 
+def _candidates(tree, points: np.ndarray):
+    if _NEW:
+        return dolfinx.geometry.compute_collisions_points(tree, points)
+    return dolfinx.geometry.compute_collisions(tree, points)
+
+
+def candidate_cells(tree, points: np.ndarray) -> list[np.ndarray]:
+    """For each point (n, 3), the local cells (from ``tree``) whose bounding box holds it."""
+    candidates = _candidates(tree, points)
+    return [candidates.links(i) for i in range(points.shape[0])]
+
+
 def colliding_cells(mesh, tree, points: np.ndarray) -> list[np.ndarray]:
     """For each point (n, 3), the local cells (from ``tree``) that contain it."""
-    if _NEW:
-        candidates = dolfinx.geometry.compute_collisions_points(tree, points)
-    else:
-        candidates = dolfinx.geometry.compute_collisions(tree, points)
-    cells = dolfinx.geometry.compute_colliding_cells(mesh, candidates, points)
+    cells = dolfinx.geometry.compute_colliding_cells(mesh, _candidates(tree, points), points)
     return [cells.links(i) for i in range(points.shape[0])]

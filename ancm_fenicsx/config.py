@@ -77,6 +77,7 @@ _Arrival = Literal["wetted-mean", "local", "none"]
 _Operator = Literal["structured", "assembled"]
 _Distribution = Literal["packed", "lattice"]
 _Geometry = Literal["3d", "axisymmetric"]
+_AxisymmetricRadius = Literal["equal-area", "inscribed"]
 _BOUNDARIES: tuple[str, ...] = get_args(_Boundary)
 _LOAD_MODELS: tuple[str, ...] = get_args(_LoadModel)
 _ARRIVALS: tuple[str, ...] = get_args(_Arrival)
@@ -85,6 +86,7 @@ OPERATORS: tuple[str, ...] = get_args(_Operator)
 _DISTRIBUTIONS: tuple[str, ...] = get_args(_Distribution)
 #: ``[substrate] geometry`` values (see :mod:`ancm_fenicsx.geometries`), the default first.
 GEOMETRIES: tuple[str, ...] = get_args(_Geometry)
+_AXI_RADII: tuple[str, ...] = get_args(_AxisymmetricRadius)
 
 #: The paper's Fig. 5 times, ``[run] output_times_s`` when the file gives none.
 _FIG5_TIMES_S = [120e-6, 240e-6, 360e-6, 480e-6, 590e-6]
@@ -204,8 +206,14 @@ class Substrate(_Section):
     geometry: _Geometry = _key(
         str,
         "3d",
-        "'3d' (the block, Q1 hexahedra) or 'axisymmetric' (a cylinder of radius "
-        "min(length_m, width_m) / 2 and the same height, Q1 quadrilaterals in (r, z))",
+        "'3d' (the block, Q1 hexahedra) or 'axisymmetric' (a cylinder of the same height, "
+        "Q1 quadrilaterals in (r, z))",
+    )
+    axisymmetric_radius: _AxisymmetricRadius = _key(
+        str,
+        "equal-area",
+        "the axisymmetric cylinder's radius: 'equal-area' (sqrt(length_m width_m / pi), the "
+        "block's mass and boundary areas) or 'inscribed' (min(length_m, width_m) / 2)",
     )
 
 
@@ -589,6 +597,8 @@ def _check_substrate(v: _Values, fail: _Fail) -> None:
         fail("substrate", "boundary_bottom", f"must be empty or one of {_BOUNDARIES}")
     if s["geometry"] not in GEOMETRIES:
         fail("substrate", "geometry", f"must be one of {GEOMETRIES}")
+    if s["axisymmetric_radius"] not in _AXI_RADII:
+        fail("substrate", "axisymmetric_radius", f"must be one of {_AXI_RADII}")
     if 2.0 * r0 >= min(s["length_m"], s["width_m"]):
         fail(
             "droplet",

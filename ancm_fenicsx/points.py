@@ -41,6 +41,8 @@ class PointLocator:
         n_owned_cells = mesh.topology.index_map(tdim).size_local
         tree = compat.bounding_box_tree(mesh, tdim, np.arange(n_owned_cells, dtype=np.int32))
         found = compat.colliding_cells(mesh, tree, self.points_m) if n else []
+        if any(len(c) == 0 for c in found):
+            found = self._boxes_holding(mesh, tree, found)
         claim = np.array([comm.rank if len(c) else comm.size for c in found], dtype=np.int64)
         self.owner = np.zeros(n, dtype=np.int64)
         comm.Allreduce(claim, self.owner, op=MPI.MIN)
@@ -49,3 +51,26 @@ class PointLocator:
             raise ValueError(f"{what} outside the substrate, e.g. {bad.tolist()}")
         self.mine = np.flatnonzero(self.owner == comm.rank)
         self.cells = np.array([found[i][0] for i in self.mine], dtype=np.int32)
+
+    def _boxes_holding(self, mesh, tree, found: list[np.ndarray]) -> list[np.ndarray]:
+        """``found`` with each empty entry replaced by the cells whose node box holds the point.
+
+        dolfinx's distance test (GJK) misses points inside cells of about 20 um and less
+        (seen with dolfinx 0.5 on 15.6 um quadrilaterals: a point in the middle of a cell had
+        its cell as the only box candidate and no colliding cell). Every substrate cell is an
+        axis-aligned box, so the box of its nodes is the cell: the test is exact here.
+        """
+        boxes = compat.candidate_cells(tree, self.points_m)
+        x = mesh.geometry.x
+        nodes = compat.cell_geometry_nodes(mesh)
+        out = []
+        for point, cells, candidates in zip(self.points_m, found, boxes, strict=True):
+            if len(cells) == 0 and len(candidates):
+                xc = x[nodes[candidates]]
+                tol = 1e-9 * (xc.max(axis=1) - xc.min(axis=1)).max()
+                inside = np.all(
+                    (xc.min(axis=1) - tol <= point) & (point <= xc.max(axis=1) + tol), 1
+                )
+                cells = candidates[inside]
+            out.append(cells)
+        return out

@@ -376,6 +376,8 @@ class ExplicitSolver:
 
     #: the ``[substrate] geometry`` this solver discretises
     geometry = "3d"
+    #: a run's cost relative to this class's (for scheduling sweeps)
+    relative_cost = 1.0
 
     def _discretise(self) -> None:
         """The operator K, the lumped mass, the dashpots, the free dofs and the impact face of

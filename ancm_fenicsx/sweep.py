@@ -36,6 +36,7 @@ from mpi4py import MPI
 
 from .checkpoint import CheckpointError, has_checkpoint
 from .config import Case, CaseError, load_case
+from .geometries import SOLVERS
 from .models import MODELS
 from .results import RunResult
 from .runner import RunInterrupted, model_for, run
@@ -97,8 +98,10 @@ class RunSpec:
         return {"model": self.model, "case": _relevant(self.model, self.case.flat())}
 
     def cost(self) -> float:
-        """A rough relative cost for scheduling (the registry's, x 4 for the full model)."""
-        return MODELS[self.model].relative_cost * (1.0 if self.case.run.quarter else 4.0)
+        """A rough relative cost for scheduling (the registry's, x 4 for the full model, x the
+        geometry's: the axisymmetric substrate is about 1 % of the full block)."""
+        geometry = SOLVERS[self.case.substrate.geometry].relative_cost
+        return MODELS[self.model].relative_cost * geometry * (1.0 if self.case.run.quarter else 4.0)
 
 
 @dataclass(frozen=True)

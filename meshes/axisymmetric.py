@@ -1,11 +1,12 @@
 """The graded substrate as an axisymmetric (r, z) section, built with gmsh on rank 0.
 
-The block of :mod:`meshes.substrate` becomes a cylinder of radius ``radius_m`` (half the
-block's smaller side: the square block's corners are left out) and the same height. The mesh
+The block of :mod:`meshes.substrate` becomes a cylinder of radius ``radius_m`` (chosen by the
+case: :func:`ancm_fenicsx.axisymmetric.cylinder_radius_m`) and the same height. The mesh
 is the half-plane section 0 <= r <= radius_m, 0 <= z <= height_m (mesh coordinates x = r,
 y = z; z points into the substrate, the impact face is z = 0), Q1 quadrilaterals on the same
 lines as the 3D block's quarter model: ``graded_lines`` in r (uniform ``h_top_m`` up to
-``grading_start_m``, then graded) and ``layer_heights`` in z (``h_top_m`` at the face growing
+``grading_start_m``, then graded; without grading uniform, the last element taking the
+remainder of the radius) and ``layer_heights`` in z (``h_top_m`` at the face growing
 linearly to at most ``h_bottom_m``).
 
 Facets are tagged with :data:`meshes.substrate.FACET_TAGS`: ``impact`` (z = 0), ``bottom``,
@@ -42,7 +43,7 @@ def build_axisymmetric_mesh(
     """
     from dolfinx.io import gmshio
 
-    r_lines = graded_lines(radius_m, h_top_m, grading_start_m, grading_ratio, h_side_m)
+    r_lines = _radial_lines(radius_m, h_top_m, grading_start_m, grading_ratio, h_side_m)
     dz = layer_heights(height_m, h_top_m, h_bottom_m)
     z_lines = np.concatenate([[0.0], np.cumsum(dz)[:-1], [height_m]])
     n_r, n_z = len(r_lines) - 1, len(dz)
@@ -77,6 +78,16 @@ def build_axisymmetric_mesh(
         geometry="axisymmetric",
     )
     return mesh, facet_tags, info
+
+
+def _radial_lines(radius_m, h_m, grading_start_m, grading_ratio, h_side_m) -> np.ndarray:
+    """Node radii: ``graded_lines`` (a uniform core, graded outside); uniform (no grading) at
+    exactly ``h_m`` with the remainder of ``radius_m`` added to the outermost element (so a
+    cylinder whose radius is no multiple of h keeps h everywhere but at the absorbing side)."""
+    if grading_start_m < radius_m - h_m:
+        return graded_lines(radius_m, h_m, grading_start_m, grading_ratio, h_side_m)
+    n = max(1, math.floor(radius_m / h_m + 1e-9))
+    return np.concatenate([h_m * np.arange(n), [radius_m]])
 
 
 def _gmsh_rectangle(radius_m: float, height_m: float, n_r: int, n_z: int) -> None:

@@ -319,7 +319,9 @@ def test_case_runs_axisymmetric(comm, shared_tmp, model):
     out = shared_tmp / model
     summary = run_case(case, model, out, comm, verbose=False)
     assert summary["complete"] and summary["energy_balance_error"] < 1e-10
-    assert summary["n_dofs"] == 2 * (8 + 1) * (4 + 1)  # 3 mm / 375 um columns, 4 layers
+    # the equal-area cylinder: R = 6 mm / sqrt(pi) = 3.385 mm, 9 columns of 375 um (the last
+    # 385 um), 4 layers
+    assert summary["n_dofs"] == 2 * (9 + 1) * (4 + 1)
     if comm.rank == 0:
         with h5py.File(out / "section.h5") as f:
             assert f["y_m"][0] == 0.0 and f["u_z"].shape[0] == 2  # the ray y >= 0
@@ -328,3 +330,16 @@ def test_case_runs_axisymmetric(comm, shared_tmp, model):
             assert f.attrs["substrate.geometry"] == "axisymmetric"
         assert json.loads((out / "summary.json").read_text())["complete"]
         assert (out / "fields.xdmf").read_text().count("<Time ") == 4
+
+
+@pytest.mark.parametrize("choice", ["equal-area", "inscribed"])
+def test_cylinder_radius(comm, choice):
+    case = load_case(REPO / "cases/case1.toml", [AXI, f'substrate.axisymmetric_radius="{choice}"'])
+    _, _, info = AxisymmetricSolver.build_mesh(case, comm)
+    expected = 7.5e-3 if choice == "inscribed" else math.sqrt(15e-3 * 15e-3 / math.pi)
+    assert info.x_range_m[1] == pytest.approx(expected, rel=1e-12)
+    widths = np.diff(info.x_lines_m)
+    # h everywhere but the outermost element, which takes the remainder (8.46 mm = 67 h + ...)
+    np.testing.assert_allclose(widths[:-1], 125e-6, rtol=1e-9)
+    assert 125e-6 - 1e-12 <= widths[-1] < 250e-6
+    assert info.layer_heights_m[0] == pytest.approx(125e-6, rel=1e-12)

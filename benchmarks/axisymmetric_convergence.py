@@ -1,0 +1,256 @@
+"""Mesh convergence of ANCM on the axisymmetric substrate, and its agreement with the 3D block.
+
+    python benchmarks/axisymmetric_convergence.py --out results/axisymmetric \\
+        [--h 250e-6 125e-6 62.5e-6 31.25e-6] [--cases case1 case5] \\
+        [--three-d results/case1-ancm] [--figures docs/figures/axisymmetric]
+
+Runs every case with ``ancm`` on the axisymmetric substrate at each face element size h
+(``h_bottom_m = 1.6 h``, the paper's 200/125, capped at R0/4 = 375 um, the case check's
+limit, so the 250 um grid's bottom is 375 um), with the automatic step (0.9 x the stable
+limit), and reports for every run: each probe's largest depression and its time, the paper's
+initial elevation at r = 1 mm and the centre oscillation (amplitude and period, below); for
+the three finest grids the observed order, the Richardson-extrapolated value and the
+fine-grid GCI (:mod:`ancm_fenicsx.convergence`). Finished runs in ``--out`` are reused.
+
+The centre oscillation: u_z(r = 0) less its 0.3 ms moving average, over 0.6-1.2 ms (while the
+load acts); amplitude = half its peak-to-peak, period = twice the mean spacing of its zero
+crossings.
+
+``--three-d DIR``: a 3D run of case 1 with ``ancm`` (e.g. ``tools/run-reference.sh``'s
+``results/case1-ancm``) is compared with the axisymmetric run at its face element size: the
+relative L2 difference to 3 ms of the probes at r = 0.5, 1.0, 1.5, 2.0 mm and of the surface
+force, and both peaks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from ancm_fenicsx.convergence import grid_convergence  # noqa: E402
+from ancm_fenicsx.limit import initial_elevation, max_depression, probe_series  # noqa: E402
+from ancm_fenicsx.results import load_history  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+PROBES_M = (0.5e-3, 1.0e-3, 1.5e-3, 2.0e-3)
+#: the window of the centre oscillation [s] and the moving average it is taken about [s]
+WINDOW_S, AVERAGE_S = (0.6e-3, 1.2e-3), 0.3e-3
+
+
+def run_case(name: str, h_m: float, out: Path, comm) -> Path:
+    """The axisymmetric ``ancm`` run of cases/NAME.toml at face element size ``h_m``."""
+    from ancm_fenicsx.config import load_case
+    from ancm_fenicsx.runner import run
+
+    folder = out / f"{name}-h{h_m * 1e6:g}um"
+    summary = folder / "summary.json"
+    done = comm.bcast(summary.exists() and json.loads(summary.read_text())["complete"], root=0)
+    if not done:
+        overrides = [
+            'substrate.geometry="axisymmetric"',
+            f"substrate.h_top_m={h_m!r}",
+            f"substrate.h_bottom_m={min(1.6 * h_m, 375e-6)!r}",
+            "run.dt_s=0",
+            "run.output_times_s=[]",
+        ]
+        case = load_case(REPO / "cases" / f"{name}.toml", overrides)
+        start = time.perf_counter()
+        run(case, "ancm", folder, comm, verbose=False)
+        if comm.rank == 0:
+            print(f"  {folder.name}: {time.perf_counter() - start:.1f} s", flush=True)
+    return folder
+
+
+def centre_oscillation(t_s: np.ndarray, u_m: np.ndarray) -> tuple[float, float]:
+    """(amplitude [m], period [s]) of u less its moving average in :data:`WINDOW_S`."""
+    k = int(round(AVERAGE_S / (t_s[1] - t_s[0]))) | 1
+    residual = u_m - np.convolve(u_m, np.ones(k) / k, mode="same")
+    inside = (t_s > WINDOW_S[0]) & (t_s < WINDOW_S[1])
+    r, t = residual[inside], t_s[inside]
+    crossings = t[np.flatnonzero(np.diff(np.sign(r)) != 0)]
+    period = 2.0 * float(np.mean(np.diff(crossings))) if crossings.size > 2 else float("nan")
+    return 0.5 * float(np.ptp(r)), period
+
+
+def metrics(folder: Path) -> dict[str, float]:
+    """The convergence metrics of one run (SI units)."""
+    history = load_history(folder)
+    t = history["time"]
+    out: dict[str, float] = {}
+    for r in PROBES_M:
+        value, when = max_depression(t, probe_series(history, r))
+        out[f"max_depression_{r * 1e3:g}mm_m"] = value
+        out[f"max_depression_{r * 1e3:g}mm_time_s"] = when
+    value, when = initial_elevation(t, probe_series(history, 1.0e-3))
+    out["initial_elevation_1mm_m"], out["initial_elevation_1mm_time_s"] = value, when
+    amp, period = centre_oscillation(t, probe_series(history, 0.0))
+    out["centre_oscillation_amplitude_m"], out["centre_oscillation_period_s"] = amp, period
+    return out
+
+
+def estimate(h_m: list[float], rows: list[dict[str, float]]) -> dict[str, dict]:
+    """Per metric: the values, finest first, and the three finest grids' estimate."""
+    order = np.argsort(h_m)
+    h = [h_m[i] for i in order]
+    result = {}
+    for key in rows[0]:
+        f = [rows[i][key] for i in order]
+        entry: dict = {"h_m": h, "values": f}
+        if len(h) >= 3:
+            g = grid_convergence(h[:3], f[:3])
+            entry.update(
+                kind=g.kind,
+                order=g.order,
+                extrapolated=g.extrapolated,
+                gci_fine=g.gci_fine,
+                error_vs_extrapolated=list(g.relative_error),
+            )
+        result[key] = entry
+    return result
+
+
+def compare_3d(three_d: Path, axi: Path) -> dict[str, float]:
+    """Relative L2 differences (to the 3D run's end) of the probes and the surface force."""
+    a, b = load_history(three_d), load_history(axi)
+    t = a["time"]
+    out = {}
+    for r in PROBES_M + (0.0,):
+        ua = probe_series(a, r)
+        ub = np.interp(t, b["time"], probe_series(b, r))
+        out[f"probe_{r * 1e3:g}mm_L2"] = float(np.linalg.norm(ub - ua) / np.linalg.norm(ua))
+    fa, fb = a["force/surface"], np.interp(t, b["time"], b["force/surface"])
+    out["surface_force_L2"] = float(np.linalg.norm(fb - fa) / np.linalg.norm(fa))
+    out["peak_surface_force_3d_N"], out["peak_surface_force_axi_N"] = (
+        float(fa.max()),
+        float(fb.max()),
+    )
+    out["mean_surface_force_difference"] = float(np.mean(fb - fa) / np.mean(fa))
+    return out
+
+
+def _figures(results: dict, runs: dict, comparison, three_d, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    keys = [k for k in next(iter(results.values())) if not k.endswith("time_s")]
+    fig, axes = plt.subplots(2, 4, figsize=(16, 7), squeeze=False)
+    for ax, key in zip(axes.ravel(), keys, strict=False):
+        for name, res in results.items():
+            e = res[key]
+            line = ax.semilogx(np.array(e["h_m"]) * 1e6, np.array(e["values"]) * 1e6, "o-")[0]
+            line.set_label(name)
+            if e.get("kind") == "monotonic":
+                ax.axhline(e["extrapolated"] * 1e6, ls="--", lw=0.8, c=line.get_color())
+        ax.set_title(key.replace("_m", "").replace("_s", ""), fontsize=9)
+        ax.set_xlabel("h [um]")
+        ax.set_ylabel("um" if key.endswith("_m") else "us")
+    axes[0, 0].legend()
+    fig.tight_layout()
+    fig.savefig(out / "mesh-convergence.png", dpi=110)
+    plt.close(fig)
+    fig, axes = plt.subplots(len(runs), 2, figsize=(12, 3.6 * len(runs)), squeeze=False)
+    for row, (name, folders) in enumerate(runs.items()):
+        for h_m, folder in sorted(folders.items(), reverse=True):
+            hist = load_history(folder)
+            for col, r in enumerate((0.0, 1.0e-3)):
+                ax = axes[row, col]
+                ax.plot(
+                    hist["time"] * 1e3,
+                    probe_series(hist, r) * 1e6,
+                    lw=0.8,
+                    label=f"{h_m * 1e6:g} um",
+                )
+                ax.set_title(f"{name}, u_z at r = {r * 1e3:g} mm (axisymmetric)")
+                ax.set_xlabel("t [ms]")
+                ax.set_ylabel("u_z [um] (> 0: depression)")
+        axes[row, 0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "probe-histories.png", dpi=110)
+    plt.close(fig)
+    if comparison is not None:
+        a, b = load_history(three_d), load_history(comparison[1])
+        fig, axes = plt.subplots(1, 2, figsize=(13, 4.2))
+        for r in (0.0,) + PROBES_M:
+            line = axes[0].plot(
+                a["time"] * 1e3, probe_series(a, r) * 1e6, lw=0.9, label=f"3D r = {r * 1e3:g} mm"
+            )[0]
+            axes[0].plot(
+                b["time"] * 1e3, probe_series(b, r) * 1e6, "--", lw=0.9, c=line.get_color()
+            )
+        axes[0].set_title("case 1, ANCM, h = 125 um: 3D (solid) and axisymmetric (dashed)")
+        axes[0].set_xlabel("t [ms]")
+        axes[0].set_ylabel("u_z [um]")
+        axes[0].legend(fontsize=7)
+        axes[1].plot(a["time"] * 1e3, a["force/surface"], label="3D")
+        axes[1].plot(b["time"] * 1e3, b["force/surface"], "--", label="axisymmetric")
+        axes[1].set_title("surface force [N]")
+        axes[1].set_xlabel("t [ms]")
+        axes[1].legend()
+        fig.tight_layout()
+        fig.savefig(out / "axisymmetric-vs-3d.png", dpi=110)
+        plt.close(fig)
+
+
+def _print(results: dict, comparison) -> None:
+    for name, res in results.items():
+        print(f"\n{name}")
+        for key, e in res.items():
+            scale = 1e6
+            line = f"  {key:36s} " + "  ".join(f"{v * scale:9.3f}" for v in e["values"])
+            if e.get("kind") == "monotonic":
+                line += (
+                    f"   p = {e['order']:.2f}, f_ext = {e['extrapolated'] * scale:.3f}, "
+                    f"GCI = {100 * e['gci_fine']:.2g} %"
+                )
+            elif "kind" in e:
+                line += f"   {e['kind']}"
+            print(line)
+    if comparison is not None:
+        print("\naxisymmetric vs 3D (case 1, same face element size):")
+        for key, value in comparison[0].items():
+            print(f"  {key:32s} {value:.5g}")
+
+
+def main(argv=None) -> int:
+    from mpi4py import MPI
+
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", type=Path, default=Path("results/axisymmetric"))
+    p.add_argument("--h", type=float, nargs="+", default=[250e-6, 125e-6, 62.5e-6, 31.25e-6])
+    p.add_argument("--cases", nargs="+", default=["case1", "case5"])
+    p.add_argument("--three-d", type=Path, default=None, help="a 3D case-1 ancm run folder")
+    p.add_argument("--figures", type=Path, default=None)
+    args = p.parse_args(argv)
+    comm = MPI.COMM_WORLD
+    runs = {name: {h: run_case(name, h, args.out, comm) for h in args.h} for name in args.cases}
+    if comm.rank != 0:
+        return 0
+    results = {
+        name: estimate(list(folders), [metrics(f) for f in folders.values()])
+        for name, folders in runs.items()
+    }
+    comparison = None
+    if args.three_d is not None:
+        h_3d = float(load_history(args.three_d)["attrs"]["substrate.h_top_m"])
+        axi = run_case("case1", h_3d, args.out, MPI.COMM_SELF)
+        comparison = (compare_3d(args.three_d, axi), axi)
+    _print(results, comparison)
+    payload = {"mesh_convergence": results, "vs_3d": comparison[0] if comparison else None}
+    (args.out / "convergence.json").write_text(json.dumps(payload, indent=2) + "\n")
+    if args.figures is not None:
+        _figures(results, runs, comparison, args.three_d, args.figures)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
