@@ -2,7 +2,7 @@
 
     python benchmarks/axisymmetric_convergence.py --out results/axisymmetric \\
         [--h 250e-6 125e-6 62.5e-6 31.25e-6] [--cases case1 case5] \\
-        [--three-d results/case1-ancm] [--figures docs/figures/axisymmetric]
+        [--three-d results/case1-ancm ...] [--figures docs/figures/axisymmetric]
 
 Runs every case with ``ancm`` on the axisymmetric substrate at each face element size h
 (``h_bottom_m = 1.6 h``, the paper's 200/125, capped at R0/4 = 375 um, the case check's
@@ -16,8 +16,8 @@ The centre oscillation: u_z(r = 0) less its 0.3 ms moving average, over 0.6-1.2 
 load acts); amplitude = half its peak-to-peak, period = twice the mean spacing of its zero
 crossings.
 
-``--three-d DIR``: a 3D run of case 1 with ``ancm`` (e.g. ``tools/run-reference.sh``'s
-``results/case1-ancm``) is compared with the axisymmetric run at its face element size: the
+``--three-d DIR ...``: 3D runs of case 1 with ``ancm`` (e.g. ``tools/run-reference.sh``'s
+``results/case1-ancm``), each compared with the axisymmetric run at its face element size: the
 relative L2 difference to 3 ms of the probes at r = 0.5, 1.0, 1.5, 2.0 mm and of the surface
 force, and both peaks.
 """
@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ancm_fenicsx.convergence import grid_convergence  # noqa: E402
 from ancm_fenicsx.limit import initial_elevation, max_depression, probe_series  # noqa: E402
-from ancm_fenicsx.results import load_history  # noqa: E402
+from ancm_fenicsx.results import load_history, moving_average  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 PROBES_M = (0.5e-3, 1.0e-3, 1.5e-3, 2.0e-3)
@@ -116,17 +116,26 @@ def estimate(h_m: list[float], rows: list[dict[str, float]]) -> dict[str, dict]:
     return result
 
 
+def _l2(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.linalg.norm(b - a) / np.linalg.norm(a))
+
+
 def compare_3d(three_d: Path, axi: Path) -> dict[str, float]:
-    """Relative L2 differences (to the 3D run's end) of the probes and the surface force."""
+    """Relative L2 differences (on the 3D run's times, to its end) of the probes and the
+    surface force, as recorded and as 0.1 ms moving averages (the package's one smoothing,
+    which removes the grid's shear mode: its period is 0.09 ms at 125 um and shorter below)."""
     a, b = load_history(three_d), load_history(axi)
     t = a["time"]
     out = {}
-    for r in PROBES_M + (0.0,):
-        ua = probe_series(a, r)
-        ub = np.interp(t, b["time"], probe_series(b, r))
-        out[f"probe_{r * 1e3:g}mm_L2"] = float(np.linalg.norm(ub - ua) / np.linalg.norm(ua))
+    for name, (ya, yb) in {
+        **{f"probe_{r * 1e3:g}mm": (probe_series(a, r), probe_series(b, r)) for r in PROBES_M},
+        "probe_0mm": (probe_series(a, 0.0), probe_series(b, 0.0)),
+        "surface_force": (a["force/surface"], b["force/surface"]),
+    }.items():
+        yb = np.interp(t, b["time"], yb)
+        out[f"{name}_L2"] = _l2(ya, yb)
+        out[f"{name}_L2_0p1ms_avg"] = _l2(moving_average(t, ya, 1e-4), moving_average(t, yb, 1e-4))
     fa, fb = a["force/surface"], np.interp(t, b["time"], b["force/surface"])
-    out["surface_force_L2"] = float(np.linalg.norm(fb - fa) / np.linalg.norm(fa))
     out["peak_surface_force_3d_N"], out["peak_surface_force_axi_N"] = (
         float(fa.max()),
         float(fb.max()),
@@ -135,26 +144,43 @@ def compare_3d(three_d: Path, axi: Path) -> dict[str, float]:
     return out
 
 
-def _figures(results: dict, runs: dict, comparison, three_d, out: Path) -> None:
+def _figures(results: dict, runs: dict, comparisons: dict, out: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out.mkdir(parents=True, exist_ok=True)
-    keys = [k for k in next(iter(results.values())) if not k.endswith("time_s")]
-    fig, axes = plt.subplots(2, 4, figsize=(16, 7), squeeze=False)
-    for ax, key in zip(axes.ravel(), keys, strict=False):
-        for name, res in results.items():
+    fig, axes = plt.subplots(1, 4, figsize=(17, 4.0))
+    styles = dict(zip(results, ("o-", "s--", "^:"), strict=False))
+    for name, res in results.items():
+        for r in PROBES_M:
+            e = res[f"max_depression_{r * 1e3:g}mm_m"]
+            h, f = np.array(e["h_m"]) * 1e6, np.array(e["values"])
+            axes[0].semilogx(h, f / f[0], styles[name], label=f"{name}, r = {r * 1e3:g} mm")
+        e = res["initial_elevation_1mm_m"]
+        h, f = np.array(e["h_m"]) * 1e6, np.array(e["values"])
+        axes[1].semilogx(h, f / f[0], styles[name], label=name)
+        for ax, key, scale in (
+            (axes[2], "centre_oscillation_amplitude_m", 1e6),
+            (axes[3], "centre_oscillation_period_s", 1e6),
+        ):
             e = res[key]
-            line = ax.semilogx(np.array(e["h_m"]) * 1e6, np.array(e["values"]) * 1e6, "o-")[0]
-            line.set_label(name)
-            if e.get("kind") == "monotonic":
-                ax.axhline(e["extrapolated"] * 1e6, ls="--", lw=0.8, c=line.get_color())
-        ax.set_title(key.replace("_m", "").replace("_s", ""), fontsize=9)
-        ax.set_xlabel("h [um]")
-        ax.set_ylabel("um" if key.endswith("_m") else "us")
-    axes[0, 0].legend()
+            ax.loglog(
+                np.array(e["h_m"]) * 1e6, np.array(e["values"]) * scale, styles[name], label=name
+            )
+    h = np.array(next(iter(results.values()))["centre_oscillation_period_s"]["h_m"]) * 1e6
+    axes[3].loglog(h, 0.743 * h, "k", lw=0.6, label="0.743 us per um of h")
+    titles = (
+        "largest depression / finest grid's",
+        "initial elevation at r = 1 mm / finest grid's",
+        "centre oscillation: amplitude [um]",
+        "centre oscillation: period [us]",
+    )
+    for ax, title in zip(axes, titles, strict=True):
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("h at the face [um]")
+        ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out / "mesh-convergence.png", dpi=110)
     plt.close(fig)
@@ -177,19 +203,17 @@ def _figures(results: dict, runs: dict, comparison, three_d, out: Path) -> None:
     fig.tight_layout()
     fig.savefig(out / "probe-histories.png", dpi=110)
     plt.close(fig)
-    if comparison is not None:
-        a, b = load_history(three_d), load_history(comparison[1])
+    for h, (_, axi, three_d) in comparisons.items():
+        a, b = load_history(three_d), load_history(axi)
         fig, axes = plt.subplots(1, 2, figsize=(13, 4.2))
         for r in (0.0,) + PROBES_M:
-            line = axes[0].plot(
-                a["time"] * 1e3, probe_series(a, r) * 1e6, lw=0.9, label=f"3D r = {r * 1e3:g} mm"
-            )[0]
-            axes[0].plot(
-                b["time"] * 1e3, probe_series(b, r) * 1e6, "--", lw=0.9, c=line.get_color()
-            )
-        axes[0].set_title("case 1, ANCM, h = 125 um: 3D (solid) and axisymmetric (dashed)")
+            ua = probe_series(a, r) * 1e6
+            line = axes[0].plot(a["time"] * 1e3, ua, lw=0.9, label=f"r = {r * 1e3:g} mm")[0]
+            ub = probe_series(b, r) * 1e6
+            axes[0].plot(b["time"] * 1e3, ub, "--", lw=0.9, c=line.get_color())
+        axes[0].set_title(f"case 1, ANCM, h = {h * 1e6:g} um: 3D (solid), axisymmetric (dashed)")
         axes[0].set_xlabel("t [ms]")
-        axes[0].set_ylabel("u_z [um]")
+        axes[0].set_ylabel("u_z [um] (> 0: depression)")
         axes[0].legend(fontsize=7)
         axes[1].plot(a["time"] * 1e3, a["force/surface"], label="3D")
         axes[1].plot(b["time"] * 1e3, b["force/surface"], "--", label="axisymmetric")
@@ -197,11 +221,11 @@ def _figures(results: dict, runs: dict, comparison, three_d, out: Path) -> None:
         axes[1].set_xlabel("t [ms]")
         axes[1].legend()
         fig.tight_layout()
-        fig.savefig(out / "axisymmetric-vs-3d.png", dpi=110)
+        fig.savefig(out / f"axisymmetric-vs-3d-h{h * 1e6:g}um.png", dpi=110)
         plt.close(fig)
 
 
-def _print(results: dict, comparison) -> None:
+def _print(results: dict, comparisons: dict) -> None:
     for name, res in results.items():
         print(f"\n{name}")
         for key, e in res.items():
@@ -215,9 +239,9 @@ def _print(results: dict, comparison) -> None:
             elif "kind" in e:
                 line += f"   {e['kind']}"
             print(line)
-    if comparison is not None:
-        print("\naxisymmetric vs 3D (case 1, same face element size):")
-        for key, value in comparison[0].items():
+    for h, (values, _, _) in comparisons.items():
+        print(f"\naxisymmetric vs 3D (case 1, h = {h * 1e6:g} um in both):")
+        for key, value in values.items():
             print(f"  {key:32s} {value:.5g}")
 
 
@@ -228,7 +252,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", type=Path, default=Path("results/axisymmetric"))
     p.add_argument("--h", type=float, nargs="+", default=[250e-6, 125e-6, 62.5e-6, 31.25e-6])
     p.add_argument("--cases", nargs="+", default=["case1", "case5"])
-    p.add_argument("--three-d", type=Path, default=None, help="a 3D case-1 ancm run folder")
+    p.add_argument("--three-d", type=Path, nargs="*", default=[], help="3D case-1 ancm runs")
     p.add_argument("--figures", type=Path, default=None)
     args = p.parse_args(argv)
     comm = MPI.COMM_WORLD
@@ -239,16 +263,19 @@ def main(argv=None) -> int:
         name: estimate(list(folders), [metrics(f) for f in folders.values()])
         for name, folders in runs.items()
     }
-    comparison = None
-    if args.three_d is not None:
-        h_3d = float(load_history(args.three_d)["attrs"]["substrate.h_top_m"])
+    comparisons = {}
+    for three_d in args.three_d:
+        h_3d = float(load_history(three_d)["attrs"]["substrate.h_top_m"])
         axi = run_case("case1", h_3d, args.out, MPI.COMM_SELF)
-        comparison = (compare_3d(args.three_d, axi), axi)
-    _print(results, comparison)
-    payload = {"mesh_convergence": results, "vs_3d": comparison[0] if comparison else None}
+        comparisons[h_3d] = (compare_3d(three_d, axi), axi, three_d)
+    _print(results, comparisons)
+    payload = {
+        "mesh_convergence": results,
+        "vs_3d": {f"{h * 1e6:g}um": c[0] for h, c in comparisons.items()},
+    }
     (args.out / "convergence.json").write_text(json.dumps(payload, indent=2) + "\n")
     if args.figures is not None:
-        _figures(results, runs, comparison, args.three_d, args.figures)
+        _figures(results, runs, comparisons, args.figures)
     return 0
 
 

@@ -10,7 +10,8 @@ paper's five moduli (interpolated in log E), and draws every metric against E an
 impact number rho U0^2 / E (the droplet's dynamic pressure over the substrate's stiffness):
 the paper's initial elevation at r = 1 mm, the largest depression at r = 0.5 and 1 mm and the
 peak force (the surface force for ``ancm``, the 0.1 ms average of the applied force for
-``ancm-rw``, as everywhere in the package). Finished runs in ``--out`` are not recomputed.
+``ancm-rw``, as everywhere in the package). Finished runs in ``--out`` are not recomputed
+(``--recompute`` reruns them, to time the sweep).
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ def tabulate(results) -> dict[str, dict[str, list[float]]]:
         row["E_Pa"].append(res.youngs_modulus_Pa)
         for key, (metric, radius) in METRICS.items():
             row.setdefault(key, []).append(probe_metric(res.history, metric, radius)[0])
-        row.setdefault("peak_force_N", []).append(res.peak_force[0])
+        row.setdefault("peak_force_N", []).append(res.peak_force()[0])
     return table
 
 
@@ -89,6 +90,7 @@ def main(argv=None) -> int:
     p.add_argument("--n", type=int, default=50)
     p.add_argument("--E-range", type=float, nargs=2, default=[2e3, 1e6], metavar=("LO", "HI"))
     p.add_argument("--figure", type=Path, default=None)
+    p.add_argument("--recompute", action="store_true", help="rerun finished runs too (timing)")
     args = p.parse_args(argv)
     comm = MPI.COMM_WORLD
     moduli = np.geomspace(args.E_range[0], args.E_range[1], args.n)
@@ -99,14 +101,17 @@ def main(argv=None) -> int:
     }
     specs = plan(REPO / "cases/case1.toml", E=moduli, overrides=overrides, models=MODELS)
     start = time.perf_counter()
-    results = sweep(specs, out=args.out, ranks_per_run=1, comm=comm, verbose=False)
+    results = sweep(
+        specs, out=args.out, ranks_per_run=1, comm=comm, verbose=False, recompute=args.recompute
+    )
     wall = time.perf_counter() - start
     if comm.rank != 0:
         return 0
     table = tabulate(results)
     droplet = specs[0].case.droplet
     impact_scale = droplet.density_kg_m3 * droplet.speed_m_s**2
-    print(f"{len(specs)} runs in {wall:.1f} s on {comm.size} rank(s), one run per rank")
+    print(f"{len(specs)} runs in {wall:.1f} s on {comm.size} rank(s), one run per rank (runs")
+    print("  finished earlier are not recomputed and take no time: --recompute times them all)")
     for model in MODELS:
         E = np.log(table[model]["E_Pa"])
         print(f"\n{model} at the paper's moduli (interpolated in log E):")

@@ -207,10 +207,10 @@ def test_rayleigh_wave_speed_along_the_face(comm, nu):
 def test_slow_ramp_gives_the_boussinesq_displacement(comm, nu):
     # a = 1 mm disk on a cylinder 20 a wide and deep, fixed base, traction-free absorbing
     # side; h = a/6 at the face. Reference: Boussinesq's 2 (1 - nu^2) p a / E less the
-    # half-space displacement at the base's depth H, which the fixed base removes
-    # (a (3 - 2 nu) / (4 (1 - nu) H) of it, first order in a/H: 2.1 % and 2.5 %). Measured:
-    # -0.75 % and -1.2 % from that; with 40 a, -0.2 % and -0.5 % (the side's far field and
-    # the higher orders shrink with the block): 2 % holds the 20 a block
+    # half-space displacement at the base's depth H, which the fixed base removes (first
+    # order in a/H: a (3 - 2 nu) / (4 (1 - nu) H) of it, 4.3 % and 5.0 %). Measured: 0.972 and
+    # 0.963 of Boussinesq, +1.5 % and +1.4 % from the corrected reference (the free side's
+    # far field adds a / (2 R) = 2.5 % at most); h = a/12 changes it by 0.2 %: 2 %
     a, H = 1e-3, 20e-3
     mat = ElasticMaterial(1.0e5, nu, 1000.0)
     solver = make_axi(

@@ -182,8 +182,8 @@ def test_slow_ramp_gives_half_space_displacement(comm, nu):
     reference = 2 * (1 - nu**2) * 10.0 * 1e-3 / 1.0e5  # Boussinesq: 2 (1 - nu^2) p a / E
     # Tolerance 6 % for the finite block (a = 1 mm, quarter model 8 a wide, 20 a deep, fixed
     # base, traction-free absorbing sides, h = a/3 at the face). The fixed base removes about
-    # the half-space displacement at depth H, a (3 - 2 nu) / (4 (1 - nu) H) = -2.1 % (nu = 0.3)
-    # to -2.5 % (nu = 0.499); the free sides at R = 8 a add at most the surface far field
+    # the half-space displacement at depth H, a (3 - 2 nu) / (4 (1 - nu) H) = -4.3 % (nu = 0.3)
+    # to -5.0 % (nu = 0.499); the free sides at R = 8 a add at most the surface far field
     # a / (2 R) = +6 %; the mesh about 1 %. (This block's static FE solution is +2.2 % and
     # +4.5 % off Boussinesq; measured here: +2.2 % and +3.4 %.)
     assert w == pytest.approx(reference, rel=0.06)
