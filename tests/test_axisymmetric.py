@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import tomllib
 
 import dolfinx.fem
 import dolfinx.fem.petsc
@@ -343,3 +344,25 @@ def test_cylinder_radius(comm, choice):
     np.testing.assert_allclose(widths[:-1], 125e-6, rtol=1e-9)
     assert 125e-6 - 1e-12 <= widths[-1] < 250e-6
     assert info.layer_heights_m[0] == pytest.approx(125e-6, rel=1e-12)
+
+
+def test_case_script_and_sweep_run_axisymmetric(comm, shared_tmp):
+    from ancm_fenicsx.cli import main as cli_main
+    from ancm_fenicsx.sweep import plan, sweep
+
+    argv = [str(REPO / "cases/case1.toml"), "--out", str(shared_tmp / "cli"), "--quiet"]
+    argv += [
+        "--t-end",
+        "1e-4",
+        *[f"--set={o}" for o in COARSE],
+        "--set=substrate.geometry=axisymmetric",
+    ]
+    assert cli_main(["run", *argv]) == 0
+    overrides = {k: tomllib.loads(f"v = {v}")["v"] for k, v in (o.split("=", 1) for o in COARSE)}
+    overrides.update({"substrate.geometry": "axisymmetric", "run.end_time_s": 1e-4})
+    specs = plan(REPO / "cases/case1.toml", E=[2e4, 1e5], overrides=overrides, models=["ancm"])
+    results = sweep(specs, out=shared_tmp / "sweep", comm=comm, verbose=False)
+    assert [r.complete for r in results] == [True, True]
+    # the softer substrate is depressed more under the same load
+    depression = [r.history["probes/uz"][:, 0].max() for r in results]
+    assert depression[0] > 2 * depression[1]
