@@ -49,9 +49,9 @@ from meshes.axisymmetric import build_axisymmetric_mesh
 from meshes.substrate import FACET_TAGS
 
 from . import compat
+from .face import owned_face_nodes
 from .operator import AssembledOperator
-from .solver import ExplicitSolver, SolverOptions, _assemble_diagonal
-from .substrate import ElasticMaterial
+from .solver import ExplicitSolver, _assemble_diagonal
 
 __all__ = [
     "AxisymmetricFace",
@@ -198,13 +198,9 @@ class AxisymmetricFace:
         self.comm: MPI.Comm = V.mesh.comm
         imap = V.dofmap.index_map
         self.n_owned_dofs = imap.size_local * 2
-        coords = V.tabulate_dof_coordinates()
-        owned = coords[: imap.size_local]
-        extent = self.comm.allreduce(float(np.abs(owned).max(initial=0.0)), MPI.MAX)
-        self.z_tol_m = 1e-9 * extent
-        self.owned_nodes = np.flatnonzero(np.abs(owned[:, 1]) < self.z_tol_m).astype(np.int64)
+        coords, self.z_tol_m, self.owned_nodes = owned_face_nodes(V, 1)
         self.owned_xy_m = np.column_stack(
-            [owned[self.owned_nodes, 0], np.zeros(self.owned_nodes.size)]
+            [coords[self.owned_nodes, 0], np.zeros(self.owned_nodes.size)]
         )
         mask = np.zeros((imap.size_local, 2))
         mask[self.owned_nodes, 1] = 1.0
@@ -308,15 +304,6 @@ class AxisymmetricSolver(ExplicitSolver):
         if self.options.boundary_bottom == "fixed":
             fixed[np.abs(z - z_max) < tol, :] = True
         return (~fixed).ravel().astype(float)
-
-    @classmethod
-    def from_case(cls, mesh, facet_tags, case) -> AxisymmetricSolver:
-        """The solver of a resolved case: its material, options, probes at (r, z = 0)."""
-        s = case.substrate
-        material = ElasticMaterial(s.youngs_modulus_Pa, s.poisson_ratio, s.density_kg_m3)
-        radii = np.asarray(case.run.probe_radii_m, dtype=float)
-        probes = np.column_stack([radii, np.zeros_like(radii), np.zeros_like(radii)])
-        return cls(mesh, facet_tags, material, SolverOptions.from_case(case), probes)
 
     @staticmethod
     def build_mesh(case, comm):

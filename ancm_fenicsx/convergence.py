@@ -21,7 +21,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-__all__ = ["SAFETY_FACTOR", "GridConvergence", "grid_convergence"]
+__all__ = ["SAFETY_FACTOR", "GridConvergence", "convergence_table", "grid_convergence"]
 
 #: Roache's factor of safety for a three-grid study
 SAFETY_FACTOR = 1.25
@@ -89,3 +89,28 @@ def grid_convergence(h: Sequence[float], f: Sequence[float]) -> GridConvergence:
     gci = SAFETY_FACTOR * abs(e21 / f1) / (r21**p - 1.0)
     err = tuple(abs(x - f_ext) / abs(f_ext) for x in (f1, f2, f3))
     return GridConvergence("monotonic", p, f_ext, gci, err)  # type: ignore[arg-type]
+
+
+def convergence_table(
+    sizes: Sequence[float], rows: Sequence[dict[str, float]], size_key: str = "h_m"
+) -> dict[str, dict]:
+    """Per metric of ``rows`` (one dict of metrics per grid, in the order of ``sizes``): the
+    sizes and values finest first and, with three grids or more, the estimate of the three
+    finest (``kind``, ``order``, ``extrapolated``, ``gci_fine``, ``error_vs_extrapolated``)."""
+    order = sorted(range(len(sizes)), key=lambda i: sizes[i])
+    h = [float(sizes[i]) for i in order]
+    table: dict[str, dict] = {}
+    for key in rows[0]:
+        f = [float(rows[i][key]) for i in order]
+        entry: dict = {size_key: h, "values": f}
+        if len(h) >= 3:
+            g = grid_convergence(h[:3], f[:3])
+            entry.update(
+                kind=g.kind,
+                order=g.order,
+                extrapolated=g.extrapolated,
+                gci_fine=g.gci_fine,
+                error_vs_extrapolated=list(g.relative_error),
+            )
+        table[key] = entry
+    return table

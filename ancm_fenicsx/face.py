@@ -22,7 +22,7 @@ from meshes.substrate import FACET_TAGS
 from . import compat
 from .load import PressureLoad
 
-__all__ = ["FaceQuadrature", "ImpactFace", "NodalForce", "face_gauss_rule"]
+__all__ = ["FaceQuadrature", "ImpactFace", "NodalForce", "face_gauss_rule", "owned_face_nodes"]
 
 
 def face_gauss_rule(degree: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -66,6 +66,17 @@ class NodalForce:
         return self.owned
 
 
+def owned_face_nodes(V, z_axis: int) -> tuple[np.ndarray, float, np.ndarray]:
+    """The dof coordinates of ``V`` (owned and ghost nodes), the tolerance [m] of "on the
+    face" and this rank's owned nodes on the impact face (coordinate ``z_axis`` = 0)."""
+    coords = V.tabulate_dof_coordinates()
+    owned = coords[: V.dofmap.index_map.size_local]
+    extent = V.mesh.comm.allreduce(float(np.abs(owned).max(initial=0.0)), MPI.MAX)
+    z_tol_m = 1e-9 * extent
+    nodes = np.flatnonzero(np.abs(owned[:, z_axis]) < z_tol_m).astype(np.int64)
+    return coords, z_tol_m, nodes
+
+
 class ImpactFace:
     """The impact face z = 0 as this rank sees it.
 
@@ -83,12 +94,8 @@ class ImpactFace:
         self.comm: MPI.Comm = V.mesh.comm
         imap = V.dofmap.index_map
         self.n_owned_dofs = imap.size_local * 3
-        coords = V.tabulate_dof_coordinates()
-        owned = coords[: imap.size_local]
-        extent = self.comm.allreduce(float(np.abs(owned).max(initial=0.0)), MPI.MAX)
-        self.z_tol_m = 1e-9 * extent
-        self.owned_nodes = np.flatnonzero(np.abs(owned[:, 2]) < self.z_tol_m).astype(np.int64)
-        self.owned_xy_m = np.ascontiguousarray(owned[self.owned_nodes, :2])
+        coords, self.z_tol_m, self.owned_nodes = owned_face_nodes(V, 2)
+        self.owned_xy_m = np.ascontiguousarray(coords[self.owned_nodes, :2])
         self.owned_dofs = (3 * self.owned_nodes[:, None] + np.arange(3)[None, :]).astype(np.int64)
         mask = np.zeros((imap.size_local, 3))
         mask[self.owned_nodes, 2] = 1.0

@@ -34,7 +34,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ancm_fenicsx.convergence import grid_convergence  # noqa: E402
+from ancm_fenicsx.convergence import convergence_table  # noqa: E402
 from ancm_fenicsx.limit import initial_elevation, max_depression, probe_series  # noqa: E402
 from ancm_fenicsx.results import load_history, moving_average  # noqa: E402
 
@@ -93,27 +93,6 @@ def metrics(folder: Path) -> dict[str, float]:
     amp, period = centre_oscillation(t, probe_series(history, 0.0))
     out["centre_oscillation_amplitude_m"], out["centre_oscillation_period_s"] = amp, period
     return out
-
-
-def estimate(h_m: list[float], rows: list[dict[str, float]]) -> dict[str, dict]:
-    """Per metric: the values, finest first, and the three finest grids' estimate."""
-    order = np.argsort(h_m)
-    h = [h_m[i] for i in order]
-    result = {}
-    for key in rows[0]:
-        f = [rows[i][key] for i in order]
-        entry: dict = {"h_m": h, "values": f}
-        if len(h) >= 3:
-            g = grid_convergence(h[:3], f[:3])
-            entry.update(
-                kind=g.kind,
-                order=g.order,
-                extrapolated=g.extrapolated,
-                gci_fine=g.gci_fine,
-                error_vs_extrapolated=list(g.relative_error),
-            )
-        result[key] = entry
-    return result
 
 
 def _l2(a: np.ndarray, b: np.ndarray) -> float:
@@ -260,7 +239,7 @@ def main(argv=None) -> int:
     if comm.rank != 0:
         return 0
     results = {
-        name: estimate(list(folders), [metrics(f) for f in folders.values()])
+        name: convergence_table(list(folders), [metrics(f) for f in folders.values()])
         for name, folders in runs.items()
     }
     comparisons = {}

@@ -26,7 +26,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ancm_fenicsx.convergence import grid_convergence  # noqa: E402
+from ancm_fenicsx.convergence import convergence_table  # noqa: E402
 from ancm_fenicsx.limit import probe_metric  # noqa: E402
 from ancm_fenicsx.results import load_history, moving_average, trapezoid  # noqa: E402
 
@@ -70,23 +70,7 @@ def coupled_metrics(run_dir: Path) -> tuple[float, dict[str, float]] | None:
 
 def estimate(rows: list[tuple[float, dict[str, float]]]) -> dict[str, dict]:
     """Per metric: the values by spacing and the three-grid estimate of the finest three."""
-    rows = sorted(rows)
-    out: dict[str, dict] = {}
-    for metric in rows[0][1]:
-        dx = [r[0] for r in rows]
-        f = [r[1][metric] for r in rows]
-        entry: dict = {"dx_m": dx, "values": f}
-        if len(rows) >= 3:
-            g = grid_convergence(dx[:3], f[:3])
-            entry.update(
-                kind=g.kind,
-                order=g.order,
-                extrapolated=g.extrapolated,
-                gci_fine=g.gci_fine,
-                error_vs_extrapolated=list(g.relative_error),
-            )
-        out[metric] = entry
-    return out
+    return convergence_table([r[0] for r in rows], [r[1] for r in rows], size_key="dx_m")
 
 
 def coarsest_converged(results: dict[str, dict[str, dict]], skip=("raw_over_avg_peak",)) -> dict:

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from ancm_fenicsx.convergence import SAFETY_FACTOR, grid_convergence
+from ancm_fenicsx.convergence import SAFETY_FACTOR, convergence_table, grid_convergence
 
 
 def test_celik_et_al_2008_table_1_is_reproduced():
@@ -45,3 +45,15 @@ def test_oscillatory_and_exact_sequences_are_labelled_not_extrapolated():
 def test_grids_must_be_three_and_refined(h):
     with pytest.raises(ValueError):
         grid_convergence(h, [1.0, 2.0, 3.0][: len(h)])
+
+
+def test_convergence_table_of_a_second_order_series():
+    # f = 1 + h^2 on four grids given coarsest first: sorted finest first, p = 2, f_ext = 1
+    h = [0.8, 0.4, 0.2, 0.1]
+    table = convergence_table(h, [{"f": 1 + x * x, "g": 2.0} for x in h], size_key="dx_m")
+    f = table["f"]
+    assert f["dx_m"] == [0.1, 0.2, 0.4, 0.8] and f["values"][0] == 1.01
+    assert f["kind"] == "monotonic"
+    assert f["order"] == pytest.approx(2.0, rel=1e-9)
+    assert f["extrapolated"] == pytest.approx(1.0, rel=1e-12)
+    assert table["g"]["kind"] == "exact"
