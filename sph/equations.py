@@ -15,13 +15,17 @@ Verlet lists (:class:`sph.nnps.VerletLists`, radius ``2h`` plus a skin), keeps t
 within ``2h`` and their kernel factors (:class:`PairLists`), and the second pass reads those
 instead of evaluating the kernel again. The compiled loops take their arguments grouped in
 numba structs (:mod:`sph._structs`): :class:`ParticleArrays`, :class:`NeighbourLists`,
-:class:`PairLists` and :class:`FluidConstants`; they allocate nothing (the per-particle
-factors ``m / rho``, ``p / rho^2`` and ``1 / rho`` come from :func:`volumes_into` and
-:func:`momentum_factors_into`). :func:`continuity_rates`, :func:`momentum_rates` and
-:func:`fluid_rates` are allocating wrappers for tests and tools. In each loop a particle's
-sums are accumulated by the thread that owns the particle, in a fixed neighbour order (no
-atomics, no reductions), so results are bitwise independent of the number of threads. No
-``fastmath``.
+:class:`PairLists` and :class:`FluidConstants`; they allocate nothing. What a pass reads
+of a neighbour is one 64-byte row of a per-particle record (position, velocity and the two
+per-particle factors, ``rho`` and ``m / rho`` or ``p / rho^2`` and ``1 / rho``), filled
+before the pass by :func:`continuity_records_into` and :func:`momentum_records_into`; with
+equal masses the mass is a scalar, not a gather. The pair loops are gather-bound: at R0/24
+the rows cut a pass's time by about a quarter against the separate arrays, with the same
+arithmetic in the same order (bitwise the same results). :func:`continuity_rates`,
+:func:`momentum_rates` and :func:`fluid_rates` are allocating wrappers for tests and
+tools. In each loop a particle's sums are accumulated by the thread that owns the particle,
+in a fixed neighbour order (no atomics, no reductions), so results are bitwise independent
+of the number of threads. No ``fastmath``.
 
 Equations (summed over the neighbours ``j`` of ``i``):
 
@@ -37,6 +41,7 @@ Body forces and external (contact) forces are added by :mod:`sph.solver`.
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -64,8 +69,9 @@ __all__ = [
     "pressure_pair",
     "morris_viscosity_pair",
     "artificial_viscosity_pair",
-    "volumes_into",
-    "momentum_factors_into",
+    "RECORD_WIDTH",
+    "continuity_records_into",
+    "momentum_records_into",
     "continuity_pass",
     "momentum_pass",
     "fluid_constants",
@@ -91,7 +97,11 @@ class ParticleArrays(structref.StructRefProxy):
         x_m: Positions (m), shape (N, 3).
         v_m_s: Velocities (m/s), shape (N, 3).
         rho_kg_m3: Densities (kg/m^3), shape (N,).
-        mass_kg: Masses (kg), shape (N,).
+        mass_kg: Masses (kg), shape (N,); only permuted afterwards, never changed.
+
+    The struct also holds ``uniform_mass_kg``: the common mass when every particle has the
+    same (the droplets here), else NaN. The pair passes then use that number instead of
+    gathering ``mass_kg[j]`` for every pair: the same value, one memory stream fewer.
     """
 
     def __new__(
@@ -102,10 +112,19 @@ class ParticleArrays(structref.StructRefProxy):
         mass_kg: npt.NDArray[np.float64],
     ) -> ParticleArrays:
         """Build the struct (the arguments are stored, not copied)."""
-        return structref.StructRefProxy.__new__(cls, x_m, v_m_s, rho_kg_m3, mass_kg)
+        m = np.asarray(mass_kg)
+        uniform = float(m[0]) if m.size and np.all(m == m[0]) else math.nan
+        return structref.StructRefProxy.__new__(cls, x_m, v_m_s, rho_kg_m3, mass_kg, uniform)
 
 
-define_struct(ParticleArrays, _ParticleArraysType, ("x_m", "v_m_s", "rho_kg_m3", "mass_kg"))
+define_struct(
+    ParticleArrays,
+    _ParticleArraysType,
+    ("x_m", "v_m_s", "rho_kg_m3", "mass_kg", "uniform_mass_kg"),
+)
+
+#: width of the per-particle records the pair passes read (one 64-byte row a particle)
+RECORD_WIDTH = 8
 
 
 class _NeighbourListsType(StructType):
@@ -402,47 +421,66 @@ def pressures(
 
 
 @njit(parallel=True)
-def volumes_into(particles, vol):
-    """``vol[k] = m_k / rho_k`` of every particle (m^3).
+def continuity_records_into(particles, rec):
+    """``rec[k] = (x, y, z, v_x, v_y, v_z, rho, m / rho)`` of every particle.
+
+    What the first pass reads of a neighbour, in one 64-byte row: one cache line a pair
+    instead of one per array (the pass is bound by these gathers).
 
     Args:
         particles: :class:`ParticleArrays`.
-        vol: Output, shape (N,).
+        rec: Output, shape (N, :data:`RECORD_WIDTH`).
     """
+    xs = particles.x_m
+    vs = particles.v_m_s
     ms = particles.mass_kg
     rhos = particles.rho_kg_m3
     for k in prange(ms.shape[0]):
-        vol[k] = ms[k] / rhos[k]
+        rec[k, 0] = xs[k, 0]
+        rec[k, 1] = xs[k, 1]
+        rec[k, 2] = xs[k, 2]
+        rec[k, 3] = vs[k, 0]
+        rec[k, 4] = vs[k, 1]
+        rec[k, 5] = vs[k, 2]
+        rec[k, 6] = rhos[k]
+        rec[k, 7] = ms[k] / rhos[k]
 
 
 @njit(parallel=True)
-def momentum_factors_into(particles, ps, pr2, inv_rho):
-    """``pr2[k] = p_k / rho_k^2`` and ``inv_rho[k] = 1 / rho_k`` of every particle.
+def momentum_records_into(particles, ps, rec):
+    """``rec[k] = (x, y, z, v_x, v_y, v_z, p / rho^2, 1 / rho)`` of every particle.
 
     Args:
         particles: :class:`ParticleArrays`.
         ps: Pressures (Pa), shape (N,).
-        pr2: Output (m^5/(kg s^2)), shape (N,).
-        inv_rho: Output (m^3/kg), shape (N,).
+        rec: Output, shape (N, :data:`RECORD_WIDTH`).
     """
+    xs = particles.x_m
+    vs = particles.v_m_s
     rhos = particles.rho_kg_m3
     for k in prange(rhos.shape[0]):
-        inv_rho[k] = 1.0 / rhos[k]
-        pr2[k] = ps[k] / (rhos[k] * rhos[k])
+        rec[k, 0] = xs[k, 0]
+        rec[k, 1] = xs[k, 1]
+        rec[k, 2] = xs[k, 2]
+        rec[k, 3] = vs[k, 0]
+        rec[k, 4] = vs[k, 1]
+        rec[k, 5] = vs[k, 2]
+        rec[k, 6] = ps[k] / (rhos[k] * rhos[k])
+        rec[k, 7] = 1.0 / rhos[k]
 
 
 @njit(parallel=True, error_model="numpy")
-def continuity_pass(particles, lists, constants, vol, drho, pairs):
+def continuity_pass(particles, lists, constants, rec, drho, pairs):
     """Density rate of every particle into ``drho`` (kg/m^3/s), allocation-free.
 
     ``d rho_i/dt = sum_j continuity_pair + delta_sph_pair`` over the Verlet list of ``i``;
     the pairs within ``2h`` and their kernel factors go to ``pairs`` for the second pass.
 
     Args:
-        particles: :class:`ParticleArrays` in the lists' order.
+        particles: :class:`ParticleArrays` in the lists' order (masses read).
         lists: :class:`NeighbourLists`.
         constants: :class:`FluidConstants` (``h_m``, ``c0_m_s``, ``delta`` read).
-        vol: ``m / rho`` of every particle (:func:`volumes_into`), shape (N,).
+        rec: the particles' records (:func:`continuity_records_into`), shape (N, 8).
         drho: Output, shape (N,).
         pairs: :class:`PairLists`, written (check ``count.max()`` against the capacity).
     """
@@ -450,34 +488,33 @@ def continuity_pass(particles, lists, constants, vol, drho, pairs):
     pf = pairs.f
     pc = pairs.count
     cap = pj.shape[1]
-    xs = particles.x_m
-    vs = particles.v_m_s
-    rhos = particles.rho_kg_m3
     ms = particles.mass_kg
+    m0 = particles.uniform_mass_kg
+    uniform = m0 == m0  # (not NaN)
     nbr = lists.nbr
     nbr_count = lists.count
     h_m = constants.h_m
-    n = xs.shape[0]
+    n = rec.shape[0]
     r2max = 4.0 * h_m * h_m
     inv_h = 1.0 / h_m
     gconst = wendland_c2_gradient_constant(h_m)
     coef = 2.0 * constants.delta * h_m * constants.c0_m_s
     for k in prange(n):
-        xi = xs[k, 0]
-        yi = xs[k, 1]
-        zi = xs[k, 2]
-        vxi = vs[k, 0]
-        vyi = vs[k, 1]
-        vzi = vs[k, 2]
-        rho_i = rhos[k]
+        xi = rec[k, 0]
+        yi = rec[k, 1]
+        zi = rec[k, 2]
+        vxi = rec[k, 3]
+        vyi = rec[k, 4]
+        vzi = rec[k, 5]
+        rho_i = rec[k, 6]
         s_rho = 0.0
         s_dif = 0.0
         c = 0
         for t in range(nbr_count[k]):
             m = nbr[k, t]
-            dx = xi - xs[m, 0]
-            dy = yi - xs[m, 1]
-            dz = zi - xs[m, 2]
+            dx = xi - rec[m, 0]
+            dy = yi - rec[m, 1]
+            dz = zi - rec[m, 2]
             r2 = dx * dx + dy * dy + dz * dz
             if r2 >= r2max:
                 continue
@@ -488,21 +525,21 @@ def continuity_pass(particles, lists, constants, vol, drho, pairs):
                 pf[k, c] = f_ij
             c += 1
             s_rho += continuity_pair(
-                ms[m],
-                vxi - vs[m, 0],
-                vyi - vs[m, 1],
-                vzi - vs[m, 2],
+                m0 if uniform else ms[m],
+                vxi - rec[m, 3],
+                vyi - rec[m, 4],
+                vzi - rec[m, 5],
                 f_ij * dx,
                 f_ij * dy,
                 f_ij * dz,
             )
-            s_dif += delta_sph_pair(coef, rho_i, rhos[m], vol[m], f_ij)
+            s_dif += delta_sph_pair(coef, rho_i, rec[m, 6], rec[m, 7], f_ij)
         drho[k] = s_rho + s_dif
         pc[k] = c
 
 
 @njit(parallel=True, error_model="numpy")
-def momentum_pass(particles, ps, pairs, constants, pr2, inv_rho, acc):
+def momentum_pass(particles, pairs, constants, rec, acc):
     """Fluid acceleration of every particle into ``acc`` (m/s^2), allocation-free.
 
     ``dv_i/dt = sum_j (pressure_pair + artificial_viscosity_pair) grad_i W_ij +
@@ -510,18 +547,17 @@ def momentum_pass(particles, ps, pairs, constants, pr2, inv_rho, acc):
     factors the first pass stored at the same positions.
 
     Args:
-        particles: :class:`ParticleArrays` in the lists' order.
-        ps: Pressures (Pa), shape (N,).
+        particles: :class:`ParticleArrays` in the lists' order (masses, and the densities
+            for the artificial viscosity, read).
         pairs: :class:`PairLists` of :func:`continuity_pass` at these positions.
         constants: :class:`FluidConstants`.
-        pr2: ``p / rho^2`` of every particle (:func:`momentum_factors_into`), shape (N,).
-        inv_rho: ``1 / rho`` of every particle (the same), shape (N,).
+        rec: the particles' records (:func:`momentum_records_into`), shape (N, 8).
         acc: Output, shape (N, 3).
     """
-    xs = particles.x_m
-    vs = particles.v_m_s
     rhos = particles.rho_kg_m3
     ms = particles.mass_kg
+    m0 = particles.uniform_mass_kg
+    uniform = m0 == m0  # (not NaN)
     pj = pairs.j
     pf = pairs.f
     pc = pairs.count
@@ -529,32 +565,32 @@ def momentum_pass(particles, ps, pairs, constants, pr2, inv_rho, acc):
     c0_m_s = constants.c0_m_s
     nu_m2_s = constants.nu_m2_s
     alpha = constants.alpha
-    n = xs.shape[0]
+    n = rec.shape[0]
     eta2 = 0.01 * h_m * h_m
     for k in prange(n):
-        xi = xs[k, 0]
-        yi = xs[k, 1]
-        zi = xs[k, 2]
-        vxi = vs[k, 0]
-        vyi = vs[k, 1]
-        vzi = vs[k, 2]
-        pr2_i = pr2[k]
-        inv_rho_i = inv_rho[k]
+        xi = rec[k, 0]
+        yi = rec[k, 1]
+        zi = rec[k, 2]
+        vxi = rec[k, 3]
+        vyi = rec[k, 4]
+        vzi = rec[k, 5]
+        pr2_i = rec[k, 6]
+        inv_rho_i = rec[k, 7]
         s_ax = 0.0
         s_ay = 0.0
         s_az = 0.0
         for t in range(pc[k]):
             m = pj[k, t]
             f_ij = pf[k, t]
-            dx = xi - xs[m, 0]
-            dy = yi - xs[m, 1]
-            dz = zi - xs[m, 2]
+            dx = xi - rec[m, 0]
+            dy = yi - rec[m, 1]
+            dz = zi - rec[m, 2]
             r2 = dx * dx + dy * dy + dz * dz
-            m_j = ms[m]
-            vx = vxi - vs[m, 0]
-            vy = vyi - vs[m, 1]
-            vz = vzi - vs[m, 2]
-            fp = pressure_pair(m_j, pr2_i, pr2[m])
+            m_j = m0 if uniform else ms[m]
+            vx = vxi - rec[m, 3]
+            vy = vyi - rec[m, 4]
+            vz = vzi - rec[m, 5]
+            fp = pressure_pair(m_j, pr2_i, rec[m, 6])
             if alpha != 0.0:
                 vdotx = vx * dx + vy * dy + vz * dz
                 fp += artificial_viscosity_pair(
@@ -562,7 +598,7 @@ def momentum_pass(particles, ps, pairs, constants, pr2, inv_rho, acc):
                 )
             fv = 0.0
             if nu_m2_s != 0.0:
-                fv = morris_viscosity_pair(m_j, nu_m2_s, inv_rho_i, inv_rho[m], f_ij, r2, eta2)
+                fv = morris_viscosity_pair(m_j, nu_m2_s, inv_rho_i, rec[m, 7], f_ij, r2, eta2)
             s_ax += f_ij * (fp * dx) + fv * vx
             s_ay += f_ij * (fp * dy) + fv * vy
             s_az += f_ij * (fp * dz) + fv * vz
@@ -643,9 +679,9 @@ def continuity_rates(
     particles = ParticleArrays(xs_m, vs_m_s, rhos_kg_m3, ms_kg)
     constants = fluid_constants(h_m, c0_m_s, 0.0, delta, 0.0)
     lists = NeighbourLists(nbr, nbr_count)
-    vol = np.empty_like(drho)
-    volumes_into(particles, vol)
-    continuity_pass(particles, lists, constants, vol, drho, pair_lists(nbr))
+    rec = np.empty((drho.size, RECORD_WIDTH))
+    continuity_records_into(particles, rec)
+    continuity_pass(particles, lists, constants, rec, drho, pair_lists(nbr))
     return drho
 
 
@@ -685,11 +721,11 @@ def momentum_rates(
     particles = ParticleArrays(xs_m, vs_m_s, rhos_kg_m3, ms_kg)
     constants = fluid_constants(h_m, c0_m_s, nu_m2_s, 0.0, alpha)
     pairs = pair_lists(nbr)  # the first pass finds the pairs and their kernel factors
-    vol, pr2, inv_rho = np.empty(n), np.empty(n), np.empty(n)
-    volumes_into(particles, vol)
-    continuity_pass(particles, NeighbourLists(nbr, nbr_count), constants, vol, pr2, pairs)
-    momentum_factors_into(particles, ps_pa, pr2, inv_rho)
-    momentum_pass(particles, ps_pa, pairs, constants, pr2, inv_rho, acc)
+    rec, drho = np.empty((n, RECORD_WIDTH)), np.empty(n)
+    continuity_records_into(particles, rec)
+    continuity_pass(particles, NeighbourLists(nbr, nbr_count), constants, rec, drho, pairs)
+    momentum_records_into(particles, ps_pa, rec)
+    momentum_pass(particles, pairs, constants, rec, acc)
     return acc
 
 

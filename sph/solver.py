@@ -34,16 +34,17 @@ from .diagnostics import kinetic_energy, largest_norm, momentum
 from .droplet import DISTRIBUTIONS, ParticleSet, make_droplet, make_packed_droplet
 from .eos import tait_pressure
 from .equations import (
+    RECORD_WIDTH,
     NeighbourLists,
     ParticleArrays,
     continuity_pass,
+    continuity_records_into,
     fluid_constants,
-    momentum_factors_into,
     momentum_pass,
+    momentum_records_into,
     pair_lists,
     pressures,
     pressures_into,
-    volumes_into,
 )
 from .integrator import add_external_force, drift, kick, permute, update_density
 from .kernel import KERNEL_SUPPORT_RADIUS
@@ -255,6 +256,7 @@ class DropletSolver:
         self._lists = VerletLists(n, KERNEL_SUPPORT_RADIUS * self.h_m + skin, skin)
         self._p = np.empty(n)  # pressures of the last compute_rates
         self._scratch = (np.empty(n), np.empty(n), np.empty((n, 3)), np.empty(n, np.int64))
+        self._records = np.empty((n, RECORD_WIDTH))  # what the pair passes read, row by row
         self._particles = ParticleArrays(self.x_m, self.v_m_s, self.rho_kg_m3, self.mass_kg)
         self._nl = NeighbourLists(self._lists.nbr, self._lists.count)
         self._pairs = pair_lists(self._lists.nbr)
@@ -419,10 +421,9 @@ class DropletSolver:
     def _density_rate(self) -> None:
         """First pass: ``d rho/dt`` at the current positions and velocities."""
         self._ensure_neighbours()
-        s1 = self._scratch[0]
         c = self._continuity_constants
-        volumes_into(self._particles, s1)
-        continuity_pass(self._particles, self._nl, c, s1, self.drho_kg_m3_s, self._pairs)
+        continuity_records_into(self._particles, self._records)
+        continuity_pass(self._particles, self._nl, c, self._records, self.drho_kg_m3_s, self._pairs)
         self._pairs_fresh = True
 
     def compute_rates(self, external_force_N: npt.NDArray[np.float64] | None = None) -> None:
@@ -443,17 +444,15 @@ class DropletSolver:
             self.external_force_N[:] = f
         if not self._pairs_fresh:  # (else the first pass checked the lists at these positions)
             self._ensure_neighbours()  # (a build permutes the external force with the rest)
-        s1, s2, _, _ = self._scratch
+        s2, rec = self._scratch[1], self._records
         if not self._pairs_fresh:  # e.g. the first call: the first pass has not run here yet
             c = self._continuity_constants
-            volumes_into(self._particles, s1)
-            continuity_pass(self._particles, self._nl, c, s1, s2, self._pairs)
+            continuity_records_into(self._particles, rec)
+            continuity_pass(self._particles, self._nl, c, rec, s2, self._pairs)
             self._pairs_fresh = True
         pressures_into(self.rho_kg_m3, self.rho0_kg_m3, self.c0_m_s, self._p)
-        momentum_factors_into(self._particles, self._p, s1, s2)
-        momentum_pass(
-            self._particles, self._p, self._pairs, self._momentum_constants, s1, s2, self.acc_m_s2
-        )
+        momentum_records_into(self._particles, self._p, rec)
+        momentum_pass(self._particles, self._pairs, self._momentum_constants, rec, self.acc_m_s2)
         add_external_force(
             self.acc_m_s2,
             self.external_force_N,

@@ -67,10 +67,11 @@ def _reference_rates(x, v, rho, m, rho0, h, c0, nu, delta, alpha):
     return drho, acc
 
 
+@pytest.mark.parametrize("masses", ["uniform", "varied"])  # the passes' two mass paths
 @pytest.mark.parametrize(
     ("nu", "delta", "alpha"), [(0.0, 0.0, 0.0), (1e-3, 0.1, 0.0), (1e-3, 0.1, 0.2)]
 )
-def test_rates_match_dense_reference(nu, delta, alpha):
+def test_rates_match_dense_reference(nu, delta, alpha, masses):
     rng = np.random.default_rng(0)
     dx = 1e-3
     h = 1.3 * dx
@@ -82,6 +83,8 @@ def test_rates_match_dense_reference(nu, delta, alpha):
     v = rng.normal(0.0, 0.1, x.shape)
     rho = rho0 * (1.0 + rng.normal(0.0, 0.01, x.shape[0]))
     m = np.full(x.shape[0], rho0 * dx**3)
+    if masses == "varied":
+        m *= 1.0 + rng.uniform(-0.2, 0.2, m.shape)
     drho, acc = fluid_rates(x, v, rho, m, rho0, h, c0, nu, delta, alpha)
     rdrho, racc = _reference_rates(x, v, rho, m, rho0, h, c0, nu, delta, alpha)
     # Same formulas, different summation order and algebraic arrangement: agreement to a
