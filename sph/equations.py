@@ -19,9 +19,9 @@ numba structs (:mod:`sph._structs`): :class:`ParticleArrays`, :class:`NeighbourL
 of a neighbour is one 64-byte row of a per-particle record (position, velocity and the two
 per-particle factors, ``rho`` and ``m / rho`` or ``p / rho^2`` and ``1 / rho``), filled
 before the pass by :func:`continuity_records_into` and :func:`momentum_records_into`; with
-equal masses the mass is a scalar, not a gather. The pair loops are gather-bound: at R0/24
-the rows cut a pass's time by about a quarter against the separate arrays, with the same
-arithmetic in the same order (bitwise the same results). :func:`continuity_rates`,
+equal masses the mass is a scalar, not a gather. The pair loops are gather-bound; the rows
+do the same arithmetic in the same order (bitwise the same results) and made the whole R0/24
+rigid-wall run 5 % faster (``docs/sph.md``). :func:`continuity_rates`,
 :func:`momentum_rates` and :func:`fluid_rates` are allocating wrappers for tests and
 tools. In each loop a particle's sums are accumulated by the thread that owns the particle,
 in a fixed neighbour order (no atomics, no reductions), so results are bitwise independent
