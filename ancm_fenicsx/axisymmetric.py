@@ -6,7 +6,8 @@ cylinder of the same height and discretises the (r, z) section (:mod:`meshes.axi
 with Q1 quadrilaterals on the 3D block's lines. The cylinder's radius
 (``[substrate] axisymmetric_radius``, :func:`cylinder_radius_m`) is by default that of the
 same cross-section area, sqrt(L W / pi) = 8.46 mm for the paper's 15 mm block: the same mass
-and the same absorbing bottom and side areas. It matters for the slow part of the response:
+and the same absorbing bottom area (its side is 11 % shorter than the square's perimeter,
+2 sqrt(pi) L against 4 L). It matters for the slow part of the response:
 case 1 at 125 um against the 3D block, the 0.1 ms-averaged probe histories at r = 0.5-2 mm
 differ by 1.4-1.8 % (L2, 3 ms) with the equal-area cylinder and by 5.3-7.4 % with the
 inscribed one (radius L / 2; the circumscribed one: 7.1-10.4 %), the difference nearly the
@@ -247,8 +248,7 @@ class AxisymmetricFace:
 def cylinder_radius_m(substrate) -> float:
     """The radius of a case's axisymmetric cylinder [m] (``[substrate] axisymmetric_radius``):
     ``"equal-area"`` sqrt(L W / pi), the block's cross-section (hence its mass and its bottom
-    and side dashpot areas: the square's perimeter over its area equals the circle's), or
-    ``"inscribed"`` min(L, W) / 2."""
+    dashpot area), or ``"inscribed"`` min(L, W) / 2."""
     if substrate.axisymmetric_radius == "inscribed":
         return 0.5 * min(substrate.length_m, substrate.width_m)
     return math.sqrt(substrate.length_m * substrate.width_m / math.pi)

@@ -213,7 +213,7 @@ class Substrate(_Section):
         str,
         "equal-area",
         "the axisymmetric cylinder's radius: 'equal-area' (sqrt(length_m width_m / pi), the "
-        "block's mass and boundary areas) or 'inscribed' (min(length_m, width_m) / 2)",
+        "block's mass and bottom area) or 'inscribed' (min(length_m, width_m) / 2)",
     )
 
 
