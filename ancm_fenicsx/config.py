@@ -306,6 +306,9 @@ class SPHOptions(_Section):
     distribution: _Distribution = _key(
         str, "lattice", "initial particles: 'packed' (relaxed shells) or 'lattice' (cut lattice)"
     )
+    contact_damping_ratio: float = _key(
+        float, 0.5, "damping ratio zeta of the particle-face penalty contact (0 = a pure spring)"
+    )
 
 
 @_section("geometry_aware")
@@ -678,6 +681,8 @@ def _check_sph(v: _Values, fail: _Fail) -> None:
         fail("sph", "sound_speed_m_s", "must be positive, or 0 for the default from U0")
     if sph["distribution"] not in _DISTRIBUTIONS:
         fail("sph", "distribution", f"must be one of {_DISTRIBUTIONS}")
+    if not 0.0 <= sph["contact_damping_ratio"] < math.inf:
+        fail("sph", "contact_damping_ratio", "must be finite and >= 0 (0 = no dashpot)")
 
 
 def _check_geometry_aware(v: _Values, fail: _Fail) -> None:

@@ -180,6 +180,7 @@ def make_rigid_wall_table(
         end_time_s=case.run.end_time_s + origin,
         sound_speed_m_s=sph.sound_speed_m_s,
         distribution=sph.distribution,
+        contact_damping_ratio=sph.contact_damping_ratio,
         wall_spacing_m=dr,
         on_step=on_step,
     )
@@ -199,6 +200,7 @@ def make_rigid_wall_table(
         "sound_speed_m_s": result.c0_m_s,
         "n_particles": result.n_particles,
         "distribution": sph.distribution,
+        "contact_damping_ratio": sph.contact_damping_ratio,
         "sample_interval_s": sample_interval_s,
         "window_s": sample_interval_s,
         "ring_width_m": dr,

@@ -129,6 +129,7 @@ class SPHCoupler(BaseLoading):
                 "dx_m": sph.dx_m,
                 "sound_speed_m_s": sph.sound_speed_m_s,
                 "distribution": sph.distribution,
+                "contact_damping_ratio": sph.contact_damping_ratio,
             }
         )
         self.droplet = DropletSolver.from_droplet(

@@ -42,12 +42,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--E", type=float, nargs="+", default=[1e6, 2e5], metavar="PA")
     parser.add_argument("--dx", type=float, default=125e-6, help="SPH spacing [m] (R0/12)")
     parser.add_argument("--t-end", type=float, default=3e-3, metavar="S")
+    parser.add_argument(
+        "--contact-damping",
+        type=float,
+        default=0.5,
+        metavar="ZETA",
+        help="[sph] contact_damping_ratio of both the table's rigid wall and the coupled runs",
+    )
     args = parser.parse_args(argv)
     quiet_compiler_logs()
     comm = MPI.COMM_WORLD
     out = Path(args.out).resolve()
     table = out / f"rigid-wall-dx{args.dx:g}.h5"
-    base = {"sph.dx_m": args.dx, "run.end_time_s": args.t_end}
+    base = {
+        "sph.dx_m": args.dx,
+        "run.end_time_s": args.t_end,
+        "sph.contact_damping_ratio": args.contact_damping,
+    }
     if comm.rank == 0 and not table.is_file():
         make_rigid_wall_table(load_case(args.case, base), table)
     comm.Barrier()

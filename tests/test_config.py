@@ -150,6 +150,8 @@ BAD = [
     ("sph.dx_m=-1e-5", r"\[sph\] dx_m = -1e-05: must be positive, or 0 for R0/24"),
     ("sph.dx_m=1.5e-3", r"\[sph\] dx_m = 0.0015: particle spacing above R0/4"),
     ("sph.sound_speed_m_s=-1", r"\[sph\] sound_speed_m_s = -1.0: must be positive, or 0"),
+    ("sph.contact_damping_ratio=-0.1", r"contact_damping_ratio = -0.1: must be finite and >= 0"),
+    ("sph.contact_damping_ratio=inf", r"contact_damping_ratio = inf: must be finite"),
     ("geometry_aware.arrival=early", r"\[geometry_aware\] arrival = 'early': must be one of"),
     ("geometry_aware.follower=1", r"\[geometry_aware\] follower = 1: expected true or false"),
     ("droplet.impact_angle_deg=45", r"only normal impact"),
@@ -289,6 +291,12 @@ def test_the_derived_sound_speed_is_the_sph_solvers(case1):
         case = case1.with_overrides({"sph.dx_m": dx, "sph.sound_speed_m_s": 0.0})
         default = SPHParameters(dx_m=case.sph.dx_m, sound_speed_m_s=None).resolve(R0, U0, RHO)
         assert case.sph.sound_speed_m_s == default.sound_speed_m_s
+
+
+def test_the_default_contact_damping_is_the_sph_solvers(case1):
+    from sph.solver import SPHParameters
+
+    assert case1.sph.contact_damping_ratio == SPHParameters().contact_damping_ratio == 0.5
 
 
 @pytest.mark.parametrize(
