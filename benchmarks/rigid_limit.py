@@ -49,6 +49,12 @@ def main(argv: list[str] | None = None) -> int:
         metavar="ZETA",
         help="[sph] contact_damping_ratio of both the table's rigid wall and the coupled runs",
     )
+    parser.add_argument(
+        "--distribution",
+        choices=["lattice", "packed"],
+        default="lattice",
+        help="[sph] distribution of the droplet (the table's and the coupled runs')",
+    )
     args = parser.parse_args(argv)
     quiet_compiler_logs()
     comm = MPI.COMM_WORLD
@@ -58,6 +64,7 @@ def main(argv: list[str] | None = None) -> int:
         "sph.dx_m": args.dx,
         "run.end_time_s": args.t_end,
         "sph.contact_damping_ratio": args.contact_damping,
+        "sph.distribution": args.distribution,
     }
     if comm.rank == 0 and not table.is_file():
         make_rigid_wall_table(load_case(args.case, base), table)
