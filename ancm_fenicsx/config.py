@@ -558,11 +558,23 @@ _Values = dict[str, dict[str, Any]]
 _Fail = Callable[[str, str, str], NoReturn]
 
 
+#: impact speeds from here on are refused (the liquid's compressibility would govern the impact)
+MAX_IMPACT_SPEED_M_S = 1000.0
+
+
 def _check_droplet(v: _Values, fail: _Fail) -> None:
     d = v["droplet"]
     for key in ("radius_m", "speed_m_s", "density_kg_m3"):
         if not d[key] > 0:
             fail("droplet", key, "must be positive")
+    if d["speed_m_s"] >= MAX_IMPACT_SPEED_M_S:
+        fail(
+            "droplet",
+            "speed_m_s",
+            f"must be below {MAX_IMPACT_SPEED_M_S:,.0f} m/s: the droplet models here are "
+            "incompressible (eqs. 1-3) or weakly compressible (SPH, c0 = 20 U0); near a "
+            "liquid's sound speed (1,000-1,500 m/s) its compressibility governs the impact",
+        )
     if d["kinematic_viscosity_m2_s"] < 0:
         fail("droplet", "kinematic_viscosity_m2_s", "must not be negative")
     if d["impact_angle_deg"] != 90.0:

@@ -147,6 +147,7 @@ BAD = [
     ("load.quadrature_degree=0", r"quadrature_degree = 0: must lie in \[1, 20\]"),
     ("load.end_time_nondim=0", r"end_time_nondim = 0.0: must be positive \(inf for no end\)"),
     ("load.end_time_s=-1e-3", r"\[load\] end_time_s = -0.001: must be positive"),
+    ("droplet.speed_m_s=1e300", r"\[droplet\] speed_m_s = 1e\+300: must be below 1,000 m/s"),
     ("sph.dx_m=-1e-5", r"\[sph\] dx_m = -1e-05: must be positive, or 0 for R0/24"),
     ("sph.dx_m=1.5e-3", r"\[sph\] dx_m = 0.0015: particle spacing above R0/4"),
     ("sph.sound_speed_m_s=-1", r"\[sph\] sound_speed_m_s = -1.0: must be positive, or 0"),
