@@ -2,6 +2,8 @@
 the rigid-wall SPH droplet's pressure table must reproduce the coupled SPH droplet.
 
     mpirun -n 2 .venv/bin/python benchmarks/rigid_limit.py --out results/rigid-limit
+    mpirun -n 2 .venv/bin/python benchmarks/rigid_limit.py --dx 62.5e-6 --t-end 0.8e-3 \
+        --set sph.contact_damping_ratio=0 --out results/rigid-limit-R0_24-undamped
 
 For each modulus (default 1 MPa and 200 kPa) it runs the coupled SPH droplet and ANCM-rw (both
 at the SPH spacing ``--dx``; the rigid-wall table is made for that spacing first, into the
@@ -19,7 +21,7 @@ from pathlib import Path
 from mpi4py import MPI
 
 from ancm_fenicsx.cli import quiet_compiler_logs
-from ancm_fenicsx.config import load_case
+from ancm_fenicsx.config import load_case, parse_override
 from ancm_fenicsx.figures import errors_against
 from ancm_fenicsx.results import peak_force
 from ancm_fenicsx.rigid_wall import make_rigid_wall_table
@@ -43,29 +45,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dx", type=float, default=125e-6, help="SPH spacing [m] (R0/12)")
     parser.add_argument("--t-end", type=float, default=3e-3, metavar="S")
     parser.add_argument(
-        "--contact-damping",
-        type=float,
-        default=0.5,
-        metavar="ZETA",
-        help="[sph] contact_damping_ratio of both the table's rigid wall and the coupled runs",
-    )
-    parser.add_argument(
-        "--distribution",
-        choices=["lattice", "packed"],
-        default="lattice",
-        help="[sph] distribution of the droplet (the table's and the coupled runs')",
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a case parameter of the table and of every run (repeatable), e.g. "
+        "--set sph.contact_damping_ratio=0 or --set sph.distribution=packed",
     )
     args = parser.parse_args(argv)
     quiet_compiler_logs()
     comm = MPI.COMM_WORLD
     out = Path(args.out).resolve()
     table = out / f"rigid-wall-dx{args.dx:g}.h5"
-    base = {
-        "sph.dx_m": args.dx,
-        "run.end_time_s": args.t_end,
-        "sph.contact_damping_ratio": args.contact_damping,
-        "sph.distribution": args.distribution,
-    }
+    base = {"sph.dx_m": args.dx, "run.end_time_s": args.t_end}
+    for text in args.set:
+        section, key, value = parse_override(text)
+        base[f"{section}.{key}"] = value
     if comm.rank == 0 and not table.is_file():
         make_rigid_wall_table(load_case(args.case, base), table)
     comm.Barrier()
