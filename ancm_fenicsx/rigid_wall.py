@@ -161,6 +161,8 @@ def make_rigid_wall_table(
     """
     from sph import run_rigid_wall
 
+    from .sph_coupled import sph_parameters
+
     d, sph = case.droplet, case.sph
     dr = sph.dx_m if ring_width_m is None else float(ring_width_m)
     rec: dict[str, Any] = {}
@@ -176,11 +178,8 @@ def make_rigid_wall_table(
         d.speed_m_s,
         d.density_kg_m3,
         d.kinematic_viscosity_m2_s,
-        dx_m=sph.dx_m,
         end_time_s=case.run.end_time_s + origin,
-        sound_speed_m_s=sph.sound_speed_m_s,
-        distribution=sph.distribution,
-        contact_damping_ratio=sph.contact_damping_ratio,
+        params=sph_parameters(case),
         wall_spacing_m=dr,
         on_step=on_step,
     )

@@ -38,8 +38,35 @@ __all__ = [
     "SPHCoupler",
     "check_contact_resolution",
     "indentation_number",
+    "sph_parameters",
     "wait_for_root",
 ]
+
+
+def sph_parameters(case):
+    """The SPH droplet's numerical parameters from the case's ``[sph]`` table: the one mapping
+    that the coupled droplet and the rigid-wall table both use.
+
+    Args:
+        case: A resolved :class:`~ancm_fenicsx.config.Case` (``dx_m`` and ``sound_speed_m_s``
+            already set from their defaults).
+
+    Returns:
+        ``sph.SPHParameters`` with ``dx_m``, ``sound_speed_m_s``, ``distribution`` and
+        ``contact_damping_ratio`` of the case, the solver's defaults otherwise.
+    """
+    from sph import SPHParameters  # numba: only when needed
+
+    s = case.sph
+    return SPHParameters.from_mapping(
+        {
+            "dx_m": s.dx_m,
+            "sound_speed_m_s": s.sound_speed_m_s,
+            "distribution": s.distribution,
+            "contact_damping_ratio": s.contact_damping_ratio,
+        }
+    )
+
 
 #: the largest indentation number at which the penalty contact was found stable (below)
 INDENTATION_LIMIT = 0.6
@@ -113,7 +140,7 @@ class SPHCoupler(BaseLoading):
     def _set_up_droplet(self, ctx: LoadingContext, xy: np.ndarray) -> float:
         """Rank 0: the face as a tensor grid, the droplet and its contact; returns the time of
         first contact [s]."""
-        from sph import DropletSolver, SPHParameters, use_all_cores
+        from sph import DropletSolver, use_all_cores
         from sph.coupling import SurfaceCoupling
 
         threads = use_all_cores()  # the other ranks sleep while the droplet advances
@@ -123,17 +150,13 @@ class SPHCoupler(BaseLoading):
         self.X1 = self.X_ref.copy()
         self.V = np.zeros_like(self.X_ref)
         self._force_rows = np.zeros((xy.shape[0], 3))
-        d, sph = ctx.case.droplet, ctx.case.sph
-        params = SPHParameters.from_mapping(
-            {
-                "dx_m": sph.dx_m,
-                "sound_speed_m_s": sph.sound_speed_m_s,
-                "distribution": sph.distribution,
-                "contact_damping_ratio": sph.contact_damping_ratio,
-            }
-        )
+        d = ctx.case.droplet
         self.droplet = DropletSolver.from_droplet(
-            d.radius_m, d.speed_m_s, d.density_kg_m3, d.kinematic_viscosity_m2_s, params
+            d.radius_m,
+            d.speed_m_s,
+            d.density_kg_m3,
+            d.kinematic_viscosity_m2_s,
+            sph_parameters(ctx.case),
         )
         self.coupling = SurfaceCoupling(self.droplet, quads)
         self.p0 = float(self.droplet.momentum_kg_m_s()[2])

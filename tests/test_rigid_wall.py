@@ -110,6 +110,46 @@ def test_a_droplet_of_another_reynolds_number_is_refused(tmp_path):
         rigid_wall_load(path, other)
 
 
+class _Stop(Exception):
+    pass
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {},  # the defaults: the SPH solver's own (no number changes)
+        {"sph.contact_damping_ratio": 0.0, "sph.distribution": "packed"},
+        {"sph.sound_speed_m_s": 55.0, "sph.dx_m": 1e-4, "sph.contact_damping_ratio": 1.0},
+    ],
+)
+def test_the_table_and_the_coupled_droplet_take_the_same_sph_keys(overrides, monkeypatch, tmp_path):
+    import sph
+    from ancm_fenicsx.config import load_case
+    from ancm_fenicsx.rigid_wall import make_rigid_wall_table
+    from ancm_fenicsx.sph_coupled import sph_parameters
+    from tests.conftest import REPO
+
+    case = load_case(REPO / "cases/case1.toml", overrides)
+    p = sph_parameters(case)  # what the coupled droplet is built with
+    s = case.sph
+    assert (p.dx_m, p.sound_speed_m_s, p.distribution, p.contact_damping_ratio) == (
+        s.dx_m, s.sound_speed_m_s, s.distribution, s.contact_damping_ratio,
+    )  # fmt: skip
+    if not overrides:
+        default = sph.SPHParameters(dx_m=s.dx_m, sound_speed_m_s=s.sound_speed_m_s)
+        assert p == default
+    seen = {}
+
+    def run_rigid_wall(*args, params=None, **kwargs):
+        seen["params"] = params
+        raise _Stop
+
+    monkeypatch.setattr(sph, "run_rigid_wall", run_rigid_wall)
+    with pytest.raises(_Stop):
+        make_rigid_wall_table(case, tmp_path / "t.h5", say=lambda *a, **k: None)
+    assert seen["params"] == p
+
+
 @pytest.fixture(scope="module")
 def coarse_table(tmp_path_factory):
     """The rigid-wall table of case 1's droplet at R0/8 over its first 0.6 ms (rank 0 makes
