@@ -693,8 +693,8 @@ def _check_sph(v: _Values, fail: _Fail) -> None:
         fail("sph", "sound_speed_m_s", "must be positive, or 0 for the default from U0")
     if sph["distribution"] not in _DISTRIBUTIONS:
         fail("sph", "distribution", f"must be one of {_DISTRIBUTIONS}")
-    if not 0.0 <= sph["contact_damping_ratio"] < math.inf:
-        fail("sph", "contact_damping_ratio", "must be finite and >= 0 (0 = no dashpot)")
+    if sph["contact_damping_ratio"] < 0.0:  # (NaN and inf: refused as floats already)
+        fail("sph", "contact_damping_ratio", "must be >= 0 (0 = no dashpot)")
 
 
 def _check_geometry_aware(v: _Values, fail: _Fail) -> None:

@@ -24,7 +24,7 @@ A :class:`~ancm_fenicsx.loading.Loading` (``MODELS["sph"]``, full model only).
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from mpi4py import MPI
@@ -32,6 +32,11 @@ from mpi4py import MPI
 from .loading import BaseLoading, LoadingContext
 from .results import moving_average, trapezoid
 from .solver import SubstrateState
+
+if TYPE_CHECKING:
+    from sph import SPHParameters
+
+    from .config import Case
 
 __all__ = [
     "INDENTATION_LIMIT",
@@ -43,7 +48,7 @@ __all__ = [
 ]
 
 
-def sph_parameters(case):
+def sph_parameters(case: Case) -> SPHParameters:
     """The SPH droplet's numerical parameters from the case's ``[sph]`` table: the one mapping
     that the coupled droplet and the rigid-wall table both use.
 

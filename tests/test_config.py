@@ -151,7 +151,7 @@ BAD = [
     ("sph.dx_m=-1e-5", r"\[sph\] dx_m = -1e-05: must be positive, or 0 for R0/24"),
     ("sph.dx_m=1.5e-3", r"\[sph\] dx_m = 0.0015: particle spacing above R0/4"),
     ("sph.sound_speed_m_s=-1", r"\[sph\] sound_speed_m_s = -1.0: must be positive, or 0"),
-    ("sph.contact_damping_ratio=-0.1", r"contact_damping_ratio = -0.1: must be finite and >= 0"),
+    ("sph.contact_damping_ratio=-0.1", r"contact_damping_ratio = -0.1: must be >= 0"),
     ("sph.contact_damping_ratio=inf", r"contact_damping_ratio = inf: must be finite"),
     ("geometry_aware.arrival=early", r"\[geometry_aware\] arrival = 'early': must be one of"),
     ("geometry_aware.follower=1", r"\[geometry_aware\] follower = 1: expected true or false"),
