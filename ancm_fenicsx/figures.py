@@ -11,6 +11,7 @@ fig_r1_by_case      Fig. 12: u_z at r = 1.0 mm of every case, both models, early
 fig_sections        Figs. 5 and 11: von Mises or u_z on the y-z symmetry plane, SPH left,
                     ANCM right, same colour limits per row, the SPH droplet drawn over both
 fig_limit           the applicability-limit metrics against E for both models, with the crossing
+fig_error_limits    every ANCM variant's error against SPH against E, per metric, the 10 % line
 write_table         per case and model: peak force and time, impulse, r = 1.0 mm extremes
 =================== ===========================================================================
 
@@ -26,13 +27,24 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .limit import CriticalModulus, initial_elevation, max_depression, probe_metric, probe_series
+from .limit import (
+    ERROR_TOLERANCE,
+    CriticalModulus,
+    ErrorLimit,
+    initial_elevation,
+    max_depression,
+    probe_metric,
+    probe_series,
+)
 from .models import MODELS
 from .plots import EXPERIMENT_PEAK_TIME_S, plot_displacements, plot_forces, pyplot, time_ms
 from .results import FORCE_WINDOW_S, RunResult, droplet_momentum_N_s, moving_average
 
 __all__ = [
+    "ERROR_METRICS",
+    "error_values",
     "fig_displacement",
+    "fig_error_limits",
     "fig_force_case1",
     "fig_forces_by_case",
     "fig_limit",
@@ -438,3 +450,73 @@ def limit_values(
             "sph": [probe_metric(s.history, metric, radius_m)[0] for _, s in pairs],
         }
     return E, values
+
+
+#: the limit's metrics (issue "the applicability limit"): name -> label
+ERROR_METRICS = {
+    "initial_elevation_r1mm": "initial elevation, r = 1.0 mm",
+    "max_depression_r0.5mm": "largest depression, r = 0.5 mm",
+    "max_depression_r1mm": "largest depression, r = 1.0 mm",
+    "peak_force": "peak force (0.1 ms average)",
+    "l2_history_r1mm": "L2 of the u_z(t) history, r = 1.0 mm",
+}
+
+
+def error_values(pairs: Sequence[tuple[RunResult, RunResult]]) -> tuple[list[float], dict]:
+    """Moduli and the relative error against SPH of every :data:`ERROR_METRICS` metric, for
+    each (ANCM variant, SPH) pair: ``(E_Pa, {metric: [error, ...]})``; the L2 error is the
+    relative L2 norm of the difference (:func:`errors_against`), the others ``(a - s) / s``."""
+
+    def rel(a: float, s: float) -> float:
+        return (a - s) / s if s else float("nan")
+
+    E = [a.youngs_modulus_Pa for a, _ in pairs]
+    out: dict[str, list[float]] = {m: [] for m in ERROR_METRICS}
+    for a, s in pairs:
+        err = errors_against(a, s, 1.0e-3)
+        for metric, radius in (
+            ("initial_elevation_r1mm", 1.0e-3),
+            ("max_depression_r0.5mm", 0.5e-3),
+            ("max_depression_r1mm", 1.0e-3),
+        ):
+            kind = metric.rsplit("_r", 1)[0]
+            va, vs = (probe_metric(r.history, kind, radius)[0] for r in (a, s))
+            out[metric].append(rel(va, vs))
+        out["peak_force"].append(err["peak_force_error"])
+        out["l2_history_r1mm"].append(err["l2_error_r1"])
+    return E, out
+
+
+def fig_error_limits(
+    limits: dict[str, dict[str, ErrorLimit]], path: str | Path, tol: float = ERROR_TOLERANCE
+) -> Path:
+    """``|error|`` against E (log axes) of every variant, one panel per metric, with the
+    tolerance line and each variant's limit (:func:`~ancm_fenicsx.limit.error_limit`).
+
+    Args:
+        limits: ``{variant: {metric: ErrorLimit}}``.
+    """
+    plt = pyplot()
+    metrics = [m for m in ERROR_METRICS if any(m in v for v in limits.values())]
+    fig, axes = plt.subplots(1, len(metrics), figsize=(3.6 * len(metrics), 3.6), squeeze=False)
+    for ax, metric in zip(axes[0], metrics, strict=True):
+        for k, (variant, found) in enumerate(limits.items()):
+            el = found.get(metric)
+            if el is None:
+                continue
+            color = _CASE_COLORS[(k + 1) % len(_CASE_COLORS)]
+            ax.plot(el.E_Pa, np.abs(el.errors) * 100, "o-", color=color, label=variant.upper())
+            if el.E_limit_Pa is not None:
+                ax.axvline(el.E_limit_Pa, color=color, lw=0.8, ls="--")
+        ax.axhline(tol * 100, color="#d62728", lw=1.0, label=f"{tol:.0%}")
+        ax.axvline(PAPER_CRITICAL_E_PA, color="0.5", ls=":", label="paper: 10,000 Pa")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("Young's modulus E [Pa]")
+        ax.set_ylabel("|error| against SPH [%]")
+        ax.set_title(ERROR_METRICS[metric], fontsize=8)
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return Path(path)

@@ -12,6 +12,11 @@ Metrics of one probe history u_z(t) (positive = depression):
   depression, i.e. over t <= t*, where t* is the first time after the elevation began at which
   u_z > 0 (the whole record if it never does);
 * ``max_depression``: max(u_z) over the record.
+
+The issue's form of the limit (:func:`error_limit`): going from the stiffest modulus sampled to
+the softest, the modulus below which an ANCM variant's relative error against SPH in a metric
+first exceeds a tolerance (10 %), also as the elastic numbers rho U0^2 / E and rho U0^2 / mu
+(:func:`elastic_numbers`), which carry it to another droplet.
 """
 
 from __future__ import annotations
@@ -23,10 +28,14 @@ from typing import Iterable, Sequence
 import numpy as np
 
 __all__ = [
+    "ERROR_TOLERANCE",
     "METRICS",
     "CriticalModulus",
+    "ErrorLimit",
     "NoCrossingError",
     "critical_modulus",
+    "elastic_numbers",
+    "error_limit",
     "initial_elevation",
     "max_depression",
     "probe_metric",
@@ -163,4 +172,112 @@ def critical_modulus(
         E_Pa=tuple(E.tolist()),
         ancm=tuple(a.tolist()),
         sph=tuple(s.tolist()),
+    )
+
+
+#: the relative error against SPH beyond which an ANCM variant counts as off (the issue's 10 %)
+ERROR_TOLERANCE = 0.10
+
+
+def elastic_numbers(
+    E_Pa: float, density_kg_m3: float, speed_m_s: float, poisson_ratio: float
+) -> dict[str, float]:
+    """The droplet's dynamic pressure over the substrate's moduli.
+
+    ``rho U0^2 / E`` and ``rho U0^2 / mu`` with the shear modulus ``mu = E / (2 (1 + nu))``
+    (rho the liquid's density, U0 the impact speed): the ratio of the impact pressure scale to
+    the substrate's stiffness, small on a rigid wall.
+    """
+    q = density_kg_m3 * speed_m_s**2
+    return {"rho_U0^2/E": q / E_Pa, "rho_U0^2/mu": q * 2.0 * (1.0 + poisson_ratio) / E_Pa}
+
+
+@dataclass(frozen=True)
+class ErrorLimit:
+    """Where an ANCM variant's error against SPH first exceeds a tolerance, going softer.
+
+    Attributes:
+        metric: the metric's name.
+        tol: the tolerance on the relative error (0.10 = 10 %).
+        status: ``"crossing"`` (within ``tol`` at the stiffest modulus, beyond it at a softer
+            one), ``"within at every modulus"`` or ``"beyond at every modulus"``.
+        E_limit_Pa: for a crossing, the modulus where ``|error|``, linear in log E between the
+            last sample within ``tol`` and the first beyond it, equals ``tol``; else None.
+        bracket_Pa: those two samples (low, high), or None.
+        E_Pa, errors: the samples (signed errors), stiffest first.
+        within_again_Pa: samples softer than the limit where the error is back within ``tol``
+            (a non-monotonic error; the limit is still the first exceedance).
+    """
+
+    metric: str
+    tol: float
+    status: str
+    E_limit_Pa: float | None
+    bracket_Pa: tuple[float, float] | None
+    E_Pa: tuple[float, ...]
+    errors: tuple[float, ...]
+    within_again_Pa: tuple[float, ...] = ()
+
+    def __str__(self) -> str:
+        lo, hi = self.E_Pa[-1], self.E_Pa[0]
+        if self.status == "crossing":
+            a, b = self.bracket_Pa
+            return (
+                f"{self.metric}: error beyond {self.tol:.0%} below E = {self.E_limit_Pa:,.0f} Pa "
+                f"(between the samples {a:,.0f} and {b:,.0f} Pa)"
+                + (
+                    f"; within again at {', '.join(f'{v:,.0f}' for v in self.within_again_Pa)} Pa"
+                    if self.within_again_Pa
+                    else ""
+                )
+            )
+        return f"{self.metric}: no crossing, {self.status} sampled ({lo:,.0f} to {hi:,.0f} Pa)"
+
+
+def error_limit(
+    E_Pa: Sequence[float], errors: Sequence[float], metric: str = "", tol: float = ERROR_TOLERANCE
+) -> ErrorLimit:
+    """The modulus below which ``|errors|`` first exceeds ``tol``, from the stiffest sample.
+
+    Args:
+        E_Pa: the moduli sampled (any order, distinct, positive).
+        errors: the relative error of the ANCM variant against SPH at each modulus.
+        metric: the metric's name (for messages).
+        tol: the tolerance (> 0).
+
+    Raises:
+        ValueError: for fewer than two samples, repeated or non-positive moduli, NaNs or a
+            tolerance that is not positive.
+    """
+    E, signed = np.asarray(list(E_Pa), float), np.asarray(list(errors), float)
+    e = np.abs(signed)
+    if E.size != e.size or E.size < 2:
+        raise ValueError("need the same number (>= 2) of moduli and errors")
+    if np.any(E <= 0) or np.unique(E).size != E.size or not np.all(np.isfinite(e)):
+        raise ValueError(f"moduli must be positive and distinct and errors finite: {E.tolist()}")
+    if not tol > 0:
+        raise ValueError(f"tolerance must be positive, got {tol}")
+    order = np.argsort(-E)
+    E, e = E[order], e[order]
+    samples = dict(
+        metric=metric, tol=tol, E_Pa=tuple(E.tolist()), errors=tuple(signed[order].tolist())
+    )
+    beyond = np.flatnonzero(e > tol)
+    if beyond.size == 0:
+        return ErrorLimit(
+            status="within at every modulus", E_limit_Pa=None, bracket_Pa=None, **samples
+        )
+    if beyond[0] == 0:
+        return ErrorLimit(
+            status="beyond at every modulus", E_limit_Pa=None, bracket_Pa=None, **samples
+        )
+    i = int(beyond[0])
+    x0, x1 = math.log(E[i - 1]), math.log(E[i])
+    x = x0 + (x1 - x0) * (tol - e[i - 1]) / (e[i] - e[i - 1])
+    return ErrorLimit(
+        status="crossing",
+        E_limit_Pa=float(math.exp(x)),
+        bracket_Pa=(float(E[i]), float(E[i - 1])),
+        within_again_Pa=tuple(float(v) for v in E[i:][e[i:] <= tol]),
+        **samples,
     )

@@ -6,7 +6,10 @@ Runs the study's simulations (resumable: finished runs are kept), then writes un
 ``fig04_force_case1.png``, ``fig05_von_mises_case1.png``, ``fig06_displacement_case1.png``,
 ``fig09_force_sph.png``, ``fig10_force_ancm.png``, ``fig10ga_force_ancm-ga.png``,
 ``fig11_displacement_sections.png``, ``fig12_displacement_r1mm.png``, ``limit.png``,
-``limit_ancm-ga.png``, ``table.md``, ``table.csv`` and ``critical.json``. ``--refine N`` adds up
+``limit_ancm-ga.png``, ``error_vs_E.png``, ``table.md``, ``table.csv`` and ``critical.json``
+(per ANCM variant: the crossings of the paper's criterion, and for every metric of
+:data:`~ancm_fenicsx.figures.ERROR_METRICS` the modulus below which its error against SPH exceeds
+10 %, with the elastic numbers rho U0^2 / E and rho U0^2 / mu there). ``--refine N`` adds up
 to N runs of the first case at the geometric mean of the two moduli that bracket the
 initial-elevation crossing.
 """
@@ -24,7 +27,7 @@ from mpi4py import MPI
 
 from . import figures as F
 from .config import parse_override
-from .limit import NoCrossingError, critical_modulus
+from .limit import ErrorLimit, NoCrossingError, critical_modulus, elastic_numbers, error_limit
 from .models import MODELS
 from .results import RunResult
 from .sweep import Study, sweep
@@ -62,11 +65,15 @@ def make_figures(out: Path, groups: dict[str, dict[str, RunResult]], say) -> dic
     table = F.table_rows(cases)
     written += list(F.write_table(table, out))
     critical: dict = {}
+    by_variant: dict[str, dict[str, ErrorLimit]] = {}
     for variant in (m for m in MODELS if m != "sph"):
         both = [(g[variant], g["sph"]) for g in cases if variant in g and "sph" in g]
         if len(both) >= 2:
             critical[variant], path = _limit(out, variant, both, table, say)
             written.append(path)
+            critical[variant]["error_limits"], by_variant[variant] = _error_limits(both, say)
+    if by_variant:
+        written.append(F.fig_error_limits(by_variant, out / "error_vs_E.png"))
     if not critical:
         say("  the limit needs an ANCM model and SPH at two moduli or more: not computed")
     (out / "critical.json").write_text(json.dumps(critical, indent=2) + "\n")
@@ -118,6 +125,35 @@ def _limit(out: Path, variant: str, both, table, say) -> tuple[dict, Path]:
     suffix = "" if variant == "ancm" else f"_{variant}"
     path = F.fig_limit(E, values, found, out / f"limit{suffix}.png", variant)
     return result, path
+
+
+def _error_limits(both, say) -> tuple[dict, dict[str, ErrorLimit]]:
+    """Every :data:`~ancm_fenicsx.figures.ERROR_METRICS` metric's 10 % limit for one variant,
+    as JSON (with the elastic numbers at the limit) and as :class:`ErrorLimit` objects."""
+    a0 = both[0][0].spec.case
+    key = (a0.droplet.density_kg_m3, a0.droplet.speed_m_s, a0.substrate.poisson_ratio)
+    for a, _ in both:
+        c = a.spec.case
+        if (c.droplet.density_kg_m3, c.droplet.speed_m_s, c.substrate.poisson_ratio) != key:
+            say("  error limits need one droplet and one Poisson ratio across the moduli: skipped")
+            return {"message": "the runs differ in droplet or Poisson ratio"}, {}
+    E, errors = F.error_values(both)
+    found = {m: error_limit(E, v, m) for m, v in errors.items()}
+    result = {}
+    for metric, el in found.items():
+        variant = both[0][0].model.upper()
+        say(f"  {variant}: {el}")
+        result[metric] = {
+            "status": el.status,
+            "E_limit_Pa": el.E_limit_Pa,
+            "bracket_Pa": el.bracket_Pa,
+            "elastic_numbers": elastic_numbers(el.E_limit_Pa, *key) if el.E_limit_Pa else None,
+            "within_again_Pa": el.within_again_Pa,
+            "tolerance": el.tol,
+            "E_Pa": el.E_Pa,
+            "errors": el.errors,
+        }
+    return result, found
 
 
 def run_study(path: Path, args: argparse.Namespace, comm: MPI.Comm) -> int:

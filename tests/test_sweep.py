@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 
@@ -11,9 +12,12 @@ from mpi4py import MPI
 
 from ancm_fenicsx.cli import main as cli_main
 from ancm_fenicsx.config import CaseError
+from ancm_fenicsx.figures import ERROR_METRICS
 from ancm_fenicsx.limit import (
     NoCrossingError,
     critical_modulus,
+    elastic_numbers,
+    error_limit,
     initial_elevation,
     max_depression,
 )
@@ -42,6 +46,7 @@ FIGURES = [
     "fig12_displacement_r1mm.png",
     "limit.png",
     "limit_ancm-ga.png",
+    "error_vs_E.png",
     "table.md",
     "table.csv",
     "critical.json",
@@ -85,6 +90,54 @@ def test_critical_modulus_refuses_inputs_without_a_crossing(offset):
 def test_critical_modulus_rejects_bad_samples(E, a, s):
     with pytest.raises(ValueError):
         critical_modulus(E, a, s)
+
+
+# ------------------------------------------------------------------ the 10 % error limit
+@pytest.mark.parametrize("E_lim", [5000.0, 11000.0, 30000.0])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_error_limit_recovers_a_known_modulus(E_lim, sign):
+    # |error| linear in log E is interpolated exactly; the sign of the error does not matter
+    E = np.array([1e6, 2e5, 47400.0, 20000.0, 12000.0, 10000.0, 4740.0])
+    err = sign * (0.10 + 0.03 * np.log(E_lim / E))
+    el = error_limit(E, err, "peak_force")
+    assert el.status == "crossing" and el.E_limit_Pa == pytest.approx(E_lim, rel=1e-12)
+    lo, hi = el.bracket_Pa
+    assert lo < E_lim < hi and el.E_Pa[0] == 1e6 and el.errors[0] == pytest.approx(err[0])
+    assert el.within_again_Pa == ()
+
+
+@pytest.mark.parametrize(
+    "errors, status",
+    [
+        ([0.01, -0.05, 0.099], "within at every modulus"),
+        ([0.2, 0.05, 0.01], "beyond at every modulus"),
+    ],
+)
+def test_error_limit_says_when_there_is_no_crossing(errors, status):
+    el = error_limit([1e6, 1e5, 1e4], errors, "l2")
+    assert el.status == status and el.E_limit_Pa is None and "no crossing" in str(el)
+
+
+def test_error_limit_is_the_first_exceedance_from_the_stiff_side():
+    # beyond 10 % at 20 kPa, back within at 4,740 Pa: the limit is the first exceedance
+    el = error_limit([4740.0, 20000.0, 47400.0], [0.05, 0.30, 0.02])
+    assert el.bracket_Pa == (20000.0, 47400.0) and el.within_again_Pa == (4740.0,)
+    assert "within again" in str(el)
+
+
+@pytest.mark.parametrize(
+    "E, e, tol", [([1e4], [0.1], 0.1), ([1e4, 1e4], [0.0, 0.2], 0.1), ([1e4, 2e4], [0, 0], 0.0)]
+)
+def test_error_limit_rejects_bad_samples(E, e, tol):
+    with pytest.raises(ValueError):
+        error_limit(E, e, tol=tol)
+
+
+def test_elastic_numbers_of_case3():
+    # rho U0^2 = 815.546 * 4 = 3262.184 Pa; E = 12,000 Pa, mu = E / (2 (1 + nu)) = 4002.67 Pa
+    n = elastic_numbers(12000.0, 815.546, 2.0, 0.499)
+    assert n["rho_U0^2/E"] == pytest.approx(3262.184 / 12000.0, rel=1e-12)
+    assert n["rho_U0^2/mu"] == pytest.approx(3262.184 / (12000.0 / 2.998), rel=1e-12)
 
 
 def test_probe_metrics_of_a_closed_form_history():
@@ -204,6 +257,16 @@ def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp
     crit = json.loads((out / "critical.json").read_text())
     assert set(crit) == {"ancm", "ancm-ga"}
     assert {"initial_elevation", "max_depression"} <= set(crit["ancm"])
+    # the 10 % limit of every metric, its errors those of the table's rows
+    limits = crit["ancm"]["error_limits"]
+    assert set(limits) == set(ERROR_METRICS)
+    for el in limits.values():
+        assert el["status"] in ("crossing", "within at every modulus", "beyond at every modulus")
+        assert (el["E_limit_Pa"] is None) == (el["elastic_numbers"] is None)
+    rows = list(csv.DictReader((out / "table.csv").open()))
+    by_E = {float(r["E_Pa"]): r for r in rows if r["model"] == "ANCM"}
+    for E, e in zip(limits["peak_force"]["E_Pa"], limits["peak_force"]["errors"], strict=True):
+        assert e == pytest.approx(float(by_E[E]["peak_force_error_vs_sph"]), rel=1e-9)
     first = _mtimes(out)
     assert len(first) == 6
 
