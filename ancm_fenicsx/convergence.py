@@ -13,6 +13,10 @@ and reporting of uncertainty due to discretization in CFD applications", J. Flui
 
 ``s < 0`` is oscillatory convergence: the order and the extrapolation are then not meaningful
 and are reported as such (:attr:`GridConvergence.kind`).
+
+Choosing a resolution (:func:`coarsest_converged`): each metric is judged against its
+:func:`reference_value` (the extrapolated value, or the finest solution of an oscillatory
+sequence), and a metric with no meaningful reference is reported as not converged.
 """
 
 from __future__ import annotations
@@ -21,7 +25,14 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-__all__ = ["SAFETY_FACTOR", "GridConvergence", "convergence_table", "grid_convergence"]
+__all__ = [
+    "SAFETY_FACTOR",
+    "GridConvergence",
+    "coarsest_converged",
+    "convergence_table",
+    "grid_convergence",
+    "reference_value",
+]
 
 #: Roache's factor of safety for a three-grid study
 SAFETY_FACTOR = 1.25
@@ -114,3 +125,72 @@ def convergence_table(
             )
         table[key] = entry
     return table
+
+
+def reference_value(e: dict, tol: float) -> tuple[float | None, str]:
+    """The value a metric's spacings are judged against, and on what basis.
+
+    Monotonic: the Richardson-extrapolated value, unless it has the opposite sign of the
+    solutions (a magnitude extrapolated below zero: the grids are not in the asymptotic range).
+    Oscillatory: the finest solution, if the three finest lie within +-``tol`` of it in half
+    range (Celik et al. 2008: the oscillation's half range as the uncertainty). ``(None,
+    reason)`` when there is no reference.
+    """
+    kind, f = e.get("kind"), e["values"]
+    if kind == "exact":
+        return f[0], "the two finest agree exactly"
+    if kind == "monotonic":
+        if e["extrapolated"] * f[0] <= 0.0:
+            return None, (
+                f"monotonic, p = {e['order']:.2f}, extrapolated {e['extrapolated']:.3g} of the "
+                "opposite sign: not in the asymptotic range"
+            )
+        return e["extrapolated"], f"Richardson (p = {e['order']:.2f})"
+    if kind == "oscillatory":
+        half = (max(f[:3]) - min(f[:3])) / 2.0 / abs(f[0])
+        if half > tol:
+            return None, f"oscillatory, half range {half:.1%} of the finest"
+        return f[0], f"finest (oscillatory, half range {half:.1%})"
+    return None, "fewer than three spacings"
+
+
+def coarsest_converged(
+    results: dict[str, dict[str, dict]],
+    tol: float,
+    skip: tuple[str, ...] = (),
+    size_key: str = "dx_m",
+) -> dict:
+    """The coarsest spacing converged to ``tol`` for every metric that converges.
+
+    Per metric (of ``results = {name: convergence_table(..., size_key=size_key)}``, metrics
+    whose name ends with one of ``skip`` left out): the coarsest spacing that, with every finer one,
+    lies within ``tol`` of the metric's :func:`reference_value`. The selected spacing is the
+    finest of those; the metrics with none are listed with the reason (not converged at the
+    finest spacing run), and ``every_metric_converged`` says whether there are any.
+    """
+    per_metric, unconverged = {}, {}
+    for name, metrics in results.items():
+        for metric, e in metrics.items():
+            if skip and metric.endswith(skip):
+                continue
+            ref, basis = reference_value(e, tol)
+            key = f"{name}:{metric}"
+            if ref is None:
+                unconverged[key] = basis
+                continue
+            errors = [abs(v - ref) / abs(ref) for v in e["values"]]
+            ok = None
+            for dx, err in zip(e[size_key], errors, strict=True):  # finest first
+                if err >= tol:
+                    break
+                ok = dx
+            if ok is None:
+                unconverged[key] = f"{basis}: the finest is {errors[0]:.1%} off"
+            else:
+                per_metric[key] = {size_key: ok, "basis": basis, "errors": errors}
+    return {
+        size_key: min(v[size_key] for v in per_metric.values()) if per_metric else None,
+        "every_metric_converged": not unconverged,
+        "per_metric": per_metric,
+        "unconverged": unconverged,
+    }

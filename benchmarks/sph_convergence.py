@@ -26,12 +26,17 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ancm_fenicsx.convergence import convergence_table  # noqa: E402
+from ancm_fenicsx.convergence import coarsest_converged, convergence_table  # noqa: E402
 from ancm_fenicsx.limit import probe_metric  # noqa: E402
 from ancm_fenicsx.results import load_history, moving_average, trapezoid  # noqa: E402
 
-#: the spacing below which an error against the extrapolated value counts as converged
+#: the error against a metric's reference below which a spacing counts as converged (issue)
 TOLERANCE = 0.05
+
+
+#: not selection metrics: a check of the droplet's initial distribution, a conservation check,
+#: and the time of a maximum that is flat to 1 % over about 0.1 ms (its time is ill-posed)
+NOT_SELECTING = ("raw_over_avg_peak", "impulse_over_mU0", "peak_force_avg_time_s")
 
 
 def rigid_metrics(path: Path) -> tuple[float, dict[str, float]]:
@@ -71,28 +76,6 @@ def coupled_metrics(run_dir: Path) -> tuple[float, dict[str, float]] | None:
 def estimate(rows: list[tuple[float, dict[str, float]]]) -> dict[str, dict]:
     """Per metric: the values by spacing and the three-grid estimate of the finest three."""
     return convergence_table([r[0] for r in rows], [r[1] for r in rows], size_key="dx_m")
-
-
-def coarsest_converged(results: dict[str, dict[str, dict]], skip=("raw_over_avg_peak",)) -> dict:
-    """The coarsest spacing whose error against the extrapolated value is under
-    :data:`TOLERANCE` for every monotonic metric; the metrics without an estimate listed."""
-    worst: dict[float, float] = {}
-    unestimated = []
-    for name, metrics in results.items():
-        for metric, e in metrics.items():
-            if metric in skip or metric.endswith("impulse_over_mU0"):
-                continue
-            if e.get("kind") != "monotonic":
-                unestimated.append(f"{name}:{metric} ({e.get('kind', 'fewer than 3 grids')})")
-                continue
-            for dx, err in zip(e["dx_m"], e["error_vs_extrapolated"], strict=True):
-                worst[dx] = max(worst.get(dx, 0.0), err)
-    ok = [dx for dx, err in worst.items() if err < TOLERANCE]
-    return {
-        "dx_m": max(ok) if ok else None,
-        "worst_error_by_dx": worst,
-        "not_estimated": unestimated,
-    }
 
 
 def _print(name: str, metrics: dict[str, dict]) -> None:
@@ -155,8 +138,19 @@ def main(argv: list[str] | None = None) -> int:
             results[name] = estimate(rows)
     for name, metrics in results.items():
         _print(name, metrics)
-    choice = coarsest_converged(results)
-    print(f"\ncoarsest spacing within {TOLERANCE:.0%} of the extrapolated values: {choice}")
+    choice = coarsest_converged(results, TOLERANCE, skip=NOT_SELECTING)
+    print(f"\nper metric, the coarsest spacing within {TOLERANCE:.0%} of its reference:")
+    for key, v in choice["per_metric"].items():
+        errs = ", ".join(f"{x:.1%}" for x in v["errors"])
+        print(f"  {key:36s} R0/{1.5e-3 / v['dx_m']:.3g}  ({v['basis']}; errors {errs})")
+    for key, why in choice["unconverged"].items():
+        print(f"  {key:36s} none: {why}")
+    dx = choice["dx_m"]
+    print(
+        "the study's spacing: "
+        + (f"R0/{1.5e-3 / dx:.3g} = {dx:.4g} m" if dx else "none")
+        + ("" if choice["every_metric_converged"] else " (for the converged metrics only)")
+    )
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)

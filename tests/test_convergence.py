@@ -6,7 +6,13 @@ import math
 
 import pytest
 
-from ancm_fenicsx.convergence import SAFETY_FACTOR, convergence_table, grid_convergence
+from ancm_fenicsx.convergence import (
+    SAFETY_FACTOR,
+    coarsest_converged,
+    convergence_table,
+    grid_convergence,
+    reference_value,
+)
 
 
 def test_celik_et_al_2008_table_1_is_reproduced():
@@ -57,3 +63,48 @@ def test_convergence_table_of_a_second_order_series():
     assert f["order"] == pytest.approx(2.0, rel=1e-9)
     assert f["extrapolated"] == pytest.approx(1.0, rel=1e-12)
     assert table["g"]["kind"] == "exact"
+
+
+# ------------------------------------------------------------------ choosing the resolution
+DX = [1.5e-3 / 16, 1.5e-3 / 24, 1.5e-3 / 32]
+
+
+def _table(**metrics):
+    return convergence_table(DX, [{k: v[i] for k, v in metrics.items()} for i in range(3)], "dx_m")
+
+
+@pytest.mark.parametrize("coarse_error, chosen", [(0.06, DX[1]), (0.04, DX[0])])
+def test_the_coarsest_spacing_within_tolerance_of_the_richardson_value(coarse_error, chosen):
+    # f = 1 + C dx^2 exactly: the extrapolation is 1 and the errors are C dx^2; with 6 % at
+    # R0/16 the error at R0/24 is 6 % x (16/24)^2 = 2.7 %: R0/24 is the coarsest within 5 %
+    C = coarse_error / DX[0] ** 2
+    t = _table(f=[1.0 + C * dx**2 for dx in DX])
+    choice = coarsest_converged({"run": t}, 0.05)
+    assert choice["dx_m"] == pytest.approx(chosen) and choice["every_metric_converged"]
+    assert choice["per_metric"]["run:f"]["errors"][-1] == pytest.approx(coarse_error, rel=1e-9)
+
+
+def test_a_magnitude_extrapolated_below_zero_is_not_converged():
+    # case 3's initial elevation at r = 1 mm (R0/16, 24, 32 in um): order 0.49, limit < 0
+    t = _table(elevation=[48.0, 38.2, 30.4], peak=[0.02122, 0.02165, 0.02172])
+    ref, why = reference_value(t["elevation"], 0.05)
+    assert ref is None and "asymptotic" in why
+    choice = coarsest_converged({"case3": t}, 0.05)
+    assert set(choice["unconverged"]) == {"case3:elevation"}
+    assert not choice["every_metric_converged"] and choice["dx_m"] == pytest.approx(DX[0])
+
+
+@pytest.mark.parametrize("values, converged", [([1.02, 0.99, 1.0], True), ([1.2, 0.9, 1.0], False)])
+def test_an_oscillating_metric_is_judged_by_its_half_range(values, converged):
+    # coarsest first in `values`: half ranges 1.5 % and 15 % of the finest
+    t = _table(f=values)
+    ref, _ = reference_value(t["f"], 0.05)
+    assert (ref == 1.0) if converged else (ref is None)
+    choice = coarsest_converged({"run": t}, 0.05)
+    assert choice["every_metric_converged"] is converged
+
+
+def test_skipped_metrics_do_not_select():
+    t = _table(f=[1.0 + 0.04 * (dx / DX[0]) ** 2 for dx in DX], time=[1.0, 0.5, 2.0])
+    choice = coarsest_converged({"run": t}, 0.05, skip=("time",))
+    assert choice["every_metric_converged"] and choice["dx_m"] == pytest.approx(DX[0])
