@@ -304,7 +304,7 @@ class SPHOptions(_Section):
         float, 0.0, "numerical sound speed [m/s]; 0 = the SPH solver's default from U0"
     )
     distribution: _Distribution = _key(
-        str, "lattice", "initial particles: 'packed' (relaxed shells) or 'lattice' (cut lattice)"
+        str, "packed", "initial particles: 'packed' (relaxed shells) or 'lattice' (cut lattice)"
     )
     contact_damping_ratio: float = _key(
         float, 0.5, "damping ratio zeta of the particle-face penalty contact (0 = a pure spring)"

@@ -117,8 +117,8 @@ class _Stop(Exception):
 @pytest.mark.parametrize(
     "overrides",
     [
-        {},  # the defaults: the SPH solver's own (no number changes)
-        {"sph.contact_damping_ratio": 0.0, "sph.distribution": "packed"},
+        {},  # the defaults: the SPH solver's own but for the case files' packed droplet
+        {"sph.contact_damping_ratio": 0.0, "sph.distribution": "lattice"},
         {"sph.sound_speed_m_s": 55.0, "sph.dx_m": 1e-4, "sph.contact_damping_ratio": 1.0},
     ],
 )
@@ -136,7 +136,9 @@ def test_the_table_and_the_coupled_droplet_take_the_same_sph_keys(overrides, mon
         s.dx_m, s.sound_speed_m_s, s.distribution, s.contact_damping_ratio,
     )  # fmt: skip
     if not overrides:
-        default = sph.SPHParameters(dx_m=s.dx_m, sound_speed_m_s=s.sound_speed_m_s)
+        default = sph.SPHParameters(
+            dx_m=s.dx_m, sound_speed_m_s=s.sound_speed_m_s, distribution="packed"
+        )
         assert p == default
     seen = {}
 
@@ -268,23 +270,41 @@ def test_a_missing_rigid_wall_table_is_refused_with_the_key(overrides, match):
         case_pressure_load(load_case(REPO / "cases/case1.toml", overrides))
 
 
-SHIPPED = "cases/loads/rigid-wall-R0_24.h5"
+#: the shipped tables: (file, R0 / dx, droplet); the case files name the packed R0/24 one
+SHIPPED = [
+    ("cases/loads/rigid-wall-packed-R0_24.h5", 24, "packed"),
+    ("cases/loads/rigid-wall-packed-R0_16.h5", 16, "packed"),
+    ("cases/loads/rigid-wall-R0_24.h5", 24, "lattice"),
+]
 
 
-def test_the_shipped_table_is_case_1s_droplet_and_carries_its_wall_force():
+def test_the_case_files_name_the_packed_r0_24_table():
+    from ancm_fenicsx.config import load_case
+    from tests.conftest import REPO
+
+    for n in range(1, 6):
+        case = load_case(REPO / f"cases/case{n}.toml")
+        assert case.load.rigid_wall_table == str(REPO / SHIPPED[0][0])
+        assert case.sph.distribution == "packed" and case.sph.dx_m == pytest.approx(62.5e-6)
+
+
+@pytest.mark.parametrize("path, r0_over_dx, distribution", SHIPPED)
+def test_a_shipped_table_is_case_1s_droplet_and_carries_its_wall_force(
+    path, r0_over_dx, distribution
+):
     import h5py
 
     from ancm_fenicsx.config import load_case
     from ancm_fenicsx.results import moving_average, trapezoid
     from tests.conftest import REPO
 
-    case = load_case(REPO / "cases/case1.toml")
-    assert case.load.rigid_wall_table == str(REPO / SHIPPED)
-    with h5py.File(REPO / SHIPPED, "r") as f:
+    drop = load_case(REPO / "cases/case1.toml").droplet
+    with h5py.File(REPO / path, "r") as f:
         d = {k: f[k][()] for k in ("t_s", "r_m", "p_Pa", "wall/time_s", "wall/force_N")}
         d["attrs"] = dict(f.attrs)
-    a, drop = d["attrs"], case.droplet
-    assert a["dx_m"] == pytest.approx(drop.radius_m / 24, rel=1e-12)
+    a = d["attrs"]
+    assert a["dx_m"] == pytest.approx(drop.radius_m / r0_over_dx, rel=1e-12)
+    assert a.get("distribution", "lattice") == distribution  # tables before the key: lattice
     assert a["reynolds_number"] == pytest.approx(2 * drop.radius_m * drop.speed_m_s / 1e-6)
     t, f_table = d["t_s"], _table_force(d)
     tw, fw = d["wall/time_s"], d["wall/force_N"]

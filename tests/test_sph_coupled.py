@@ -10,6 +10,7 @@ from mpi4py import MPI
 
 from ancm_fenicsx.config import load_case
 from ancm_fenicsx.runner import RunInterrupted, run
+from ancm_fenicsx.sph_coupled import sph_parameters
 from sph import run_rigid_wall
 from tests.conftest import REPO
 
@@ -88,12 +89,12 @@ def test_stiff_substrate_approaches_rigid_wall(shared_tmp, comm):
     threads = numba.get_num_threads()
     numba.set_num_threads(1 if comm.size > 1 else threads)
     try:
-        rigid = run_rigid_wall(R0, U0, RHO, NU, dx_m=R0 / 8, end_time_s=t_end)
+        rigid = run_rigid_wall(R0, U0, RHO, NU, end_time_s=t_end, params=sph_parameters(case))
     finally:
         numba.set_num_threads(threads)
     grid, fc = smoothed(h["time"], h["force/applied"])
     _, fr = smoothed(rigid.time_s, rigid.force_N, grid=grid)
-    # 0.1 ms averages (the raw force is dominated by lattice-layer spikes, docs/sph.md)
+    # 0.1 ms averages (the raw force carries the particles' impacts, docs/sph.md)
     assert np.abs(fc - fr).max() <= 0.05 * fr.max()
     assert summary["impulse_contact_N_s"] == pytest.approx(rigid.impulse_N_s, rel=0.02)
 

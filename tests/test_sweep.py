@@ -207,7 +207,9 @@ def test_the_paper_study_file_plans_its_twenty_runs():
     specs = Study.from_file(REPO / "cases/study.toml").plan()
     assert len(specs) == 20
     by = {s.name: s.case for s in specs}
-    assert by["case1-sph"].sph.dx_m == 125e-6 and by["case5-sph"].sph.dx_m == 62.5e-6
+    for n in range(1, 6):  # one droplet for every case: packed, R0/24
+        assert by[f"case{n}-sph"].sph.dx_m == 62.5e-6
+        assert by[f"case{n}-sph"].sph.distribution == "packed"
     assert by["case1-ancm"].run.quarter and by["case1-ancm-ga"].run.quarter
     assert by["case3-ancm-rw"].run.quarter and by["case3-ancm-rw"].load.model == "rigid-wall-table"
     assert not by["case1-sph"].run.quarter
