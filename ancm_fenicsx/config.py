@@ -15,7 +15,8 @@ sentinel of the file format into its meaning, so a :class:`Case` holds no sentin
 * ``[load] table_path`` ``""`` -> ``None``; a relative path -> an absolute one, against the
   case file's folder (the current directory for a case without a file);
 * ``[substrate] boundary_bottom`` ``""`` -> ``boundary``; ``h_side_m`` 0 -> inf (no cap);
-* ``[run] dt_s`` 0 -> ``None`` (the solver's ``dt_safety`` x the stable step);
+* ``[run] dt_s`` 0 -> ``None`` (the solver's ``dt_safety`` x the stable step, capped by
+  ``max_dt_s``, whose 0 -> ``None``);
   ``max_steps`` 0 -> ``None`` (no cap); ``output_times_s`` sorted, the default list (the
   paper's Fig. 5 times) cut to ``[run] end_time_s``;
 * ``[sph] dx_m`` 0 -> ``R0 / 24``; ``sound_speed_m_s`` 0 -> the SPH solver's default.
@@ -275,6 +276,12 @@ class RunOptions(_Section):
         float, 0.0, "time step [s]; 0 (-> None) = dt_safety x the stable step"
     )
     dt_safety: float = _key(float, 0.9, "fraction of the stable step used when dt_s = 0")
+    max_dt_s: float | None = _key(
+        float,
+        0.0,
+        "largest automatic time step [s] (dt_s = 0: the step is min(max_dt_s, dt_safety x the "
+        "stable step)); 0 (-> None) = no cap",
+    )
     quarter: bool = _key(bool, False, "quarter model on the symmetry planes x = 0, y = 0")
     progress_interval_s: float = _key(float, 10.0, "wall-clock seconds between progress lines")
     bulk_viscosity: float = _key(float, 0.0, "linear bulk-viscosity coefficient b1 (0 = none)")
@@ -662,6 +669,10 @@ def _check_run(v: _Values, fail: _Fail) -> None:
         fail("run", "dt_s", "must be positive, or 0 for the automatic stable step")
     if not 0 < r["dt_safety"] <= 1:
         fail("run", "dt_safety", "must lie in (0, 1]")
+    if r["max_dt_s"] < 0:
+        fail("run", "max_dt_s", "must be positive, or 0 for no cap on the automatic step")
+    if r["dt_s"] and r["max_dt_s"] and r["dt_s"] > r["max_dt_s"]:
+        fail("run", "dt_s", f"is above [run] max_dt_s = {r['max_dt_s']!r} s")
     if not 0 <= r["bulk_viscosity"] < 1:
         fail("run", "bulk_viscosity", "must lie in [0, 1)")
     if not r["progress_interval_s"] > 0:
@@ -761,6 +772,7 @@ def _resolve(values: _Values, raw: Mapping[str, Any], source: str) -> _Values:
         r["output_times_s"] = [t for t in r["output_times_s"] if t <= r["end_time_s"]]
     r["output_times_s"] = sorted(r["output_times_s"])
     r["dt_s"] = r["dt_s"] or None
+    r["max_dt_s"] = r["max_dt_s"] or None
     r["max_steps"] = r["max_steps"] or None
     sph["dx_m"] = sph["dx_m"] or r0 / 24.0
     if not sph["sound_speed_m_s"]:

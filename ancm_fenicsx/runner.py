@@ -290,7 +290,9 @@ class _Run:
             f"[{self.model.name}] {case.case.name}: {info.describe()}, "
             f"{solver.n_dofs_global:,} dofs on {self.comm.size} rank(s)"
         )
-        dt = case.run.dt_s or solver.default_time_step(case.run.dt_safety)
+        dt = case.run.dt_s or min(
+            solver.default_time_step(case.run.dt_safety), case.run.max_dt_s or math.inf
+        )
         solver.set_time_step(dt)  # refuses a step above the limit, on every rank alike
         t_end = case.run.end_time_s
         self.n_steps = self._step_count(dt)

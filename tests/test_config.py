@@ -134,6 +134,7 @@ BAD = [
     ("run.output_times_s=[1e-4, inf]", r"output_times_s .* every value must be finite"),
     ("run.dt_s=-1e-6", r"\[run\] dt_s = -1e-06: must be positive, or 0"),
     ("run.dt_safety=1.5", r"dt_safety = 1.5: must lie in \(0, 1\]"),
+    ("run.max_dt_s=-1e-6", r"\[run\] max_dt_s = -1e-06: must be positive, or 0 for no cap"),
     ("run.bulk_viscosity=1", r"bulk_viscosity = 1.0: must lie in \[0, 1\)"),
     ("run.progress_interval_s=0", r"progress_interval_s = 0.0: must be positive"),
     ("run.operator=fast", r"\[run\] operator = 'fast': must be one of"),
@@ -165,6 +166,12 @@ def test_bad_input_names_file_and_key(override, message):
     with pytest.raises(CaseError, match=message) as err:
         load_case(CASE1, [override])
     assert "case1.toml" in str(err.value)
+
+
+def test_a_fixed_step_above_the_cap_is_refused():
+    with pytest.raises(CaseError, match=r"\[run\] dt_s = 2e-06: is above \[run\] max_dt_s = 1e-06"):
+        load_case(CASE1, ["run.dt_s=2e-6", "run.max_dt_s=1e-6"])
+    assert load_case(CASE1, ["run.dt_s=1e-6", "run.max_dt_s=1e-6"]).run.dt_s == 1e-6
 
 
 def test_missing_key(tmp_path):
@@ -250,6 +257,8 @@ SENTINELS = [
     ({"substrate.h_side_m": 1e-3}, "substrate.h_side_m", 1e-3),
     ({"run.dt_s": 0.0}, "run.dt_s", None),
     ({"run.dt_s": 1e-6}, "run.dt_s", 1e-6),
+    ({"run.max_dt_s": 0.0}, "run.max_dt_s", None),
+    ({"run.max_dt_s": 5e-7}, "run.max_dt_s", 5e-7),
     ({}, "run.max_steps", None),
     ({"run.max_steps": 0}, "run.max_steps", None),
     ({"run.max_steps": 7}, "run.max_steps", 7),

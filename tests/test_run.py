@@ -133,6 +133,23 @@ def test_max_steps_and_model_options(shared_tmp, model):
     assert json.loads((out / "summary.json").read_text())["n_steps"] == 7
 
 
+@pytest.mark.parametrize("fraction", [0.5, 2.0])
+def test_max_dt_caps_the_automatic_step(shared_tmp, fraction):
+    # the automatic step is min(max_dt_s, dt_safety x stable): a cap below it is the step, one
+    # above it leaves the automatic step alone
+    out = shared_tmp / f"auto-{fraction}"
+    argv = [str(REPO / "cases/case1.toml"), "--quarter", "--t-end", "1e-4", "--max-steps", "3"]
+    argv += ["--quiet"]
+    argv += sum((["--set", item] for item in COARSE), [])
+    assert run_case_main([*argv, "--out", str(out / "auto")]) == 0
+    auto = json.loads((out / "auto/summary.json").read_text())
+    cap = fraction * auto["dt_s"]
+    assert auto["dt_s"] <= 0.9 * auto["stable_step_s"]  # the automatic step, uncapped
+    assert run_case_main([*argv, "--out", str(out / "cap"), "--set", f"run.max_dt_s={cap!r}"]) == 0
+    capped = json.loads((out / "cap/summary.json").read_text())
+    assert capped["dt_s"] == (cap if fraction < 1 else auto["dt_s"])
+
+
 @pytest.mark.parametrize("suffix", [".csv", ".h5"])
 def test_tabulated_load_runs_like_the_analytical_one(shared_tmp, comm, suffix):
     """A case with ``[load] model = "table"`` fed eq. (2)'s own table, a path relative to the
