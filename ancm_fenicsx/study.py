@@ -178,7 +178,7 @@ def run_study(path: Path, args: argparse.Namespace, comm: MPI.Comm) -> int:
         if E_new is None:
             break
         say(f"[study] refining: the first case at E = {E_new:,.0f} Pa")
-        one = dataclasses.replace(study, cases=study.cases[:1], vary={"E": (E_new,)})
+        one = dataclasses.replace(study, cases=study.cases[:1], vary={"E": (E_new,)}, case_vary={})
         one = dataclasses.replace(one, case_overrides=_first_only(study, one))
         results += sweep(one.plan(), **kw)
     incomplete = [r.name for r in results if not r.complete]

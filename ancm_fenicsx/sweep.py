@@ -117,6 +117,9 @@ class Study:
         model_overrides: ``{model: {"section.key": value}}`` for that model's runs.
         case_overrides: ``{case name: {"section.key": value}}`` for that case's runs (a name
             no case has is an error).
+        case_vary: ``{case name: {"section.key" or alias: values}}``: that case's own sweep
+            axes, on top of (and replacing the same keys of) ``vary``, e.g. case 1 also at
+            stiffer moduli.
     """
 
     cases: tuple[str, ...]
@@ -125,18 +128,20 @@ class Study:
     overrides: dict[str, Any] = field(default_factory=dict)
     model_overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
     case_overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
+    case_vary: dict[str, dict[str, tuple[Any, ...]]] = field(default_factory=dict)
 
     @classmethod
     def from_file(cls, path: str | Path) -> Study:
         """A study file: ``[study] cases, models``, ``[vary]``, ``[overrides]``,
-        ``[model_overrides.MODEL]``, ``[case_overrides.NAME]`` (``cases/study.toml``); case
-        paths are relative to the study file."""
+        ``[model_overrides.MODEL]``, ``[case_overrides.NAME]``, ``[case_vary.NAME]``
+        (``cases/study.toml``); case paths are relative to the study file."""
         path = Path(path)
         try:
             raw = tomllib.loads(path.read_text())
         except (OSError, tomllib.TOMLDecodeError) as err:
             raise CaseError(f"{path}: {err}") from None
-        unknown = set(raw) - {"study", "vary", "overrides", "model_overrides", "case_overrides"}
+        sections = {"study", "vary", "overrides", "model_overrides", "case_overrides", "case_vary"}
+        unknown = set(raw) - sections
         if unknown or "cases" not in raw.get("study", {}):
             raise CaseError(f"{path}: expected [study] cases = [...] (unknown: {sorted(unknown)})")
         study = raw["study"]
@@ -147,6 +152,10 @@ class Study:
             overrides=dict(raw.get("overrides", {})),
             model_overrides=dict(raw.get("model_overrides", {})),
             case_overrides=dict(raw.get("case_overrides", {})),
+            case_vary={
+                name: {k: tuple(v) for k, v in axes.items()}
+                for name, axes in raw.get("case_vary", {}).items()
+            },
         )
 
     def plan(self) -> list[RunSpec]:
@@ -154,21 +163,18 @@ class Study:
         bad = [m for m in (*self.models, *self.model_overrides) if m not in MODELS]
         if bad:
             raise CaseError(f"unknown model(s) {bad}: choose from {list(MODELS)}")
-        axes = {ALIASES.get(k, k): list(v) for k, v in self.vary.items()}
-        for key, values in axes.items():
-            if "." not in key:
-                raise CaseError(f"sweep parameter {key!r}: expected SECTION.KEY or {list(ALIASES)}")
-            if not values:
-                raise CaseError(f"sweep parameter {key!r}: no values")
+        axes = self._axes(self.vary)
         specs: list[RunSpec] = []
         names_seen = []
         for path in self.cases:
             base = load_case(path, _expand(self.overrides))
-            names_seen.append(base.case.name)
-            for combo in itertools.product(*axes.values()) if axes else [()]:
-                point = dict(zip(axes, combo, strict=True))
+            name = base.case.name
+            names_seen.append(name)
+            mine = {**axes, **self._axes(self.case_vary.get(name, {}))}
+            for combo in itertools.product(*mine.values()) if mine else [()]:
+                point = dict(zip(mine, combo, strict=True))
                 specs += self._runs_of(base, point)
-        unknown = sorted(set(self.case_overrides) - set(names_seen))
+        unknown = sorted((set(self.case_overrides) | set(self.case_vary)) - set(names_seen))
         if unknown:
             raise CaseError(
                 f"overrides for case(s) {unknown}, which the sweep does not have: "
@@ -178,6 +184,17 @@ class Study:
         if len(set(names)) != len(names):
             raise CaseError(f"two runs of the sweep share a name: {sorted(names)}")
         return specs
+
+    @staticmethod
+    def _axes(vary: dict[str, Any]) -> dict[str, list[Any]]:
+        """Sweep axes by ``section.key`` (aliases expanded), validated."""
+        axes = {ALIASES.get(k, k): list(v) for k, v in vary.items()}
+        for key, values in axes.items():
+            if "." not in key:
+                raise CaseError(f"sweep parameter {key!r}: expected SECTION.KEY or {list(ALIASES)}")
+            if not values:
+                raise CaseError(f"sweep parameter {key!r}: no values")
+        return axes
 
     def _runs_of(self, base: Case, point: dict[str, Any]) -> list[RunSpec]:
         short = {v: k for k, v in ALIASES.items()}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 
@@ -203,18 +204,35 @@ def test_plan_refuses_overrides_for_a_case_it_does_not_have(key):
 
 
 # ------------------------------------------------------------------ the study, end to end
-def test_the_paper_study_file_plans_its_twenty_runs():
+def test_the_paper_study_file_plans_its_twenty_eight_runs():
+    # cases 1-5 and case 1's droplet on two stiff substrates (1 MPa, 200 kPa), four models each
     specs = Study.from_file(REPO / "cases/study.toml").plan()
-    assert len(specs) == 20
+    assert len(specs) == 28
     by = {s.name: s.case for s in specs}
-    for n in range(1, 6):  # one droplet for every case: packed, R0/24
-        assert by[f"case{n}-sph"].sph.dx_m == 62.5e-6
-        assert by[f"case{n}-sph"].sph.distribution == "packed"
-    assert by["case1-ancm"].run.quarter and by["case1-ancm-ga"].run.quarter
+    assert sorted({c.substrate.youngs_modulus_Pa for c in by.values()}) == [
+        4740.0, 10000.0, 12000.0, 20000.0, 47400.0, 2.0e5, 1.0e6,
+    ]  # fmt: skip
+    for name in ("case1-E1e+06", "case1-E47400", "case3", "case5"):  # one droplet, one step rule
+        sph = by[f"{name}-sph"]
+        assert sph.sph.dx_m == 62.5e-6 and sph.sph.distribution == "packed"
+        assert sph.run.dt_s is None and sph.run.max_dt_s == 0.5e-6
+    assert by["case1-E47400-ancm"].run.quarter and by["case1-E47400-ancm-ga"].run.quarter
     assert by["case3-ancm-rw"].run.quarter and by["case3-ancm-rw"].load.model == "rigid-wall-table"
-    assert not by["case1-sph"].run.quarter
+    assert not by["case1-E47400-sph"].run.quarter
     assert not by["case5-ancm-ga"].geometry_aware.follower
     assert by["case4-ancm-ga"].geometry_aware.follower
+
+
+def test_a_case_of_its_own_axes_and_an_unknown_one():
+    c5 = str(REPO / "cases/case5.toml")
+    study = Study(cases=(CASE1, c5), models=("ancm",), vary={"nu": (0.45, 0.49)})
+    one = dataclasses.replace(study, case_vary={"case1": {"E": (1e6, 2e5)}})
+    names = sorted(s.name for s in one.plan())
+    assert len(names) == 2 * 2 + 2  # case 1: E x nu; case 5: nu only
+    assert "case1-nu0.45-E1e+06-ancm" in names and "case5-nu0.49-ancm" in names
+    bad = dataclasses.replace(study, case_vary={"case9": {"E": (1e6,)}})
+    with pytest.raises(CaseError, match="case9"):
+        bad.plan()
 
 
 def _study(out, *extra):
