@@ -225,7 +225,7 @@ def _refinement(results: list[RunResult]) -> float | None:
     for r in results:
         if r.complete:
             by.setdefault(r.youngs_modulus_Pa, {})[r.model] = r
-    pairs = [(g["ancm"], g["sph"]) for _, g in sorted(by.items()) if len(g) == 2]
+    pairs = [(g["ancm"], g["sph"]) for _, g in sorted(by.items()) if {"ancm", "sph"} <= set(g)]
     if len(pairs) < 2:
         return None
     E, values = F.limit_values(pairs)

@@ -141,6 +141,29 @@ def test_elastic_numbers_of_case3():
     assert n["rho_U0^2/mu"] == pytest.approx(3262.184 / (12000.0 / 2.998), rel=1e-12)
 
 
+def test_refinement_bisects_the_elevation_crossing_in_log_e_whatever_the_other_models():
+    from types import SimpleNamespace
+
+    from ancm_fenicsx.study import _refinement
+
+    t = np.linspace(0.0, 1e-3, 1001)
+
+    def run(model, E, elevation):  # u = -elevation sin(pi t / 0.5 ms), then a depression
+        u = np.where(t < 5e-4, -elevation * np.sin(np.pi * t / 5e-4), 1e-5)
+        history = {"time": t, "probes/radius": np.array([1e-3]), "probes/uz": u[:, None]}
+        return SimpleNamespace(model=model, youngs_modulus_Pa=E, complete=True, history=history)
+
+    # ANCM above SPH at 20 kPa, below at 10 kPa: the crossing lies between, and ANCM-GA and
+    # ANCM-RW runs of the same moduli do not hide the pairs
+    results = [
+        run(m, E, v)
+        for E, vals in ((20000.0, (30e-6, 20e-6)), (10000.0, (20e-6, 30e-6)))
+        for m, v in zip(("ancm", "sph"), vals, strict=True)
+    ]
+    results += [run("ancm-ga", 20000.0, 1e-6), run("ancm-rw", 10000.0, 1e-6)]
+    assert _refinement(results) == pytest.approx(math.sqrt(20000.0 * 10000.0))
+
+
 def test_probe_metrics_of_a_closed_form_history():
     # u = -A sin(pi t / T1) for t < T1 (elevation), then +B sin(pi (t - T1) / T2) (depression)
     t = np.linspace(0.0, 3e-3, 30001)
