@@ -272,6 +272,12 @@ class RunOptions(_Section):
     probe_radii_m: list[float] = _key(
         list, [0.0, 0.5e-3, 1.0e-3, 1.5e-3, 2.0e-3], "probe radii [m]"
     )
+    probe_azimuths: int = _key(
+        int,
+        1,
+        "points per probe radius, evenly spaced in azimuth on the face (over the quarter on the "
+        "quarter model) and averaged: the ring's mean u_z; 1 = the point (r, 0, 0)",
+    )
     dt_s: float | None = _key(
         float, 0.0, "time step [s]; 0 (-> None) = dt_safety x the stable step"
     )
@@ -665,6 +671,10 @@ def _check_run(v: _Values, fail: _Fail) -> None:
     half = 0.5 * min(s["length_m"], s["width_m"])
     if any(not 0 <= x < half for x in r["probe_radii_m"]):
         fail("run", "probe_radii_m", f"every probe radius must lie in [0, {half:.4g}) m")
+    if r["probe_azimuths"] < 1:
+        fail("run", "probe_azimuths", "must be at least 1")
+    if r["probe_azimuths"] > 1 and s.get("geometry") == "axisymmetric":
+        fail("run", "probe_azimuths", "must be 1 on the axisymmetric substrate (no azimuth)")
     if r["dt_s"] < 0:
         fail("run", "dt_s", "must be positive, or 0 for the automatic stable step")
     if not 0 < r["dt_safety"] <= 1:

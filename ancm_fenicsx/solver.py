@@ -74,6 +74,7 @@ __all__ = [
     "StepDiagnostics",
     "SubstrateState",
     "TimeStepError",
+    "probe_rings",
 ]
 
 
@@ -248,30 +249,53 @@ def smallest_edge_m(mesh) -> float:
     return float(mesh.comm.allreduce(local, MPI.MIN))
 
 
+def probe_rings(case) -> np.ndarray:
+    """(n_radii, probe_azimuths, 3) face points of a case's probes [m]: at each ``[run]
+    probe_radii_m`` the azimuths 2 pi k / n (the full model) or (pi / 2) k / n (the quarter,
+    the quarter's share of 4 n evenly spaced points), k = 0 .. n - 1; n = 1 is (r, 0, 0)."""
+    radii = np.asarray(case.run.probe_radii_m, dtype=float)
+    n = case.run.probe_azimuths
+    theta = (0.5 * np.pi if case.run.quarter else 2.0 * np.pi) * np.arange(n) / n
+    pts = np.zeros((radii.size, n, 3))
+    pts[:, :, 0] = radii[:, None] * np.cos(theta)[None, :]
+    pts[:, :, 1] = radii[:, None] * np.sin(theta)[None, :]
+    pts[:, 0, 1] = 0.0  # exactly on y = 0 (the single-point probe of earlier runs)
+    return pts
+
+
 class ProbeSet:
     """u_z (the last displacement component) at points of the substrate, evaluated by the rank
     that owns each point: the interpolation weights of the z-dofs of its cell, found once.
 
+    A probe may be the mean over several points (e.g. a ring of azimuths at one radius): its
+    weights are those of its points divided by their number, so the rank sums that give a
+    point's value give the mean.
+
     Args:
         V: the displacement space (z is its last component: (x, y, z) or (r, z)).
-        points_m: (n, 3) points in the mesh's coordinates (the third 0 for a 2D mesh) [m].
+        points_m: (n, 3) points, or (n, k, 3) for n probes each the mean over k points, in the
+            mesh's coordinates (the third 0 for a 2D mesh) [m].
     """
 
     def __init__(self, V, points_m: np.ndarray | None):
-        pts = np.zeros((0, 3)) if points_m is None else np.asarray(points_m, float)
-        self.points_m = pts.reshape(-1, 3)
-        n = self.points_m.shape[0]
-        where = PointLocator(V.mesh, self.points_m, "probe points")
+        pts = np.zeros((0, 1, 3)) if points_m is None else np.asarray(points_m, float)
+        pts = pts.reshape(-1, 1, 3) if pts.ndim < 3 else pts
+        n, k = pts.shape[:2]
+        self.points_m = pts[:, 0, :]  # each probe's first point: (r, 0, 0) for a ring
+        self.points_per_probe = k
+        where = PointLocator(V.mesh, pts.reshape(-1, 3), "probe points")
         bs, n_cell_nodes = V.dofmap.index_map_bs, V.dofmap.cell_dofs(0).size
-        self.dofs = np.full((n, n_cell_nodes), -1, dtype=np.int64)
-        self.weights = np.zeros((n, n_cell_nodes))
+        self.dofs = np.full((n, k * n_cell_nodes), -1, dtype=np.int64)
+        self.weights = np.zeros((n, k * n_cell_nodes))
         scratch = dolfinx.fem.Function(V)
-        for i, cell in zip(where.mine, where.cells, strict=True):
+        for flat, cell in zip(where.mine, where.cells, strict=True):
+            i, a = divmod(int(flat), k)
+            point = pts[i, a : a + 1]
             for j, node in enumerate(V.dofmap.cell_dofs(cell)):
                 scratch.x.array[:] = 0.0
                 scratch.x.array[bs * node + bs - 1] = 1.0
-                self.dofs[i, j] = bs * node + bs - 1
-                self.weights[i, j] = scratch.eval(self.points_m[i : i + 1], [cell])[bs - 1]
+                self.dofs[i, a * n_cell_nodes + j] = bs * node + bs - 1
+                self.weights[i, a * n_cell_nodes + j] = scratch.eval(point, [cell])[bs - 1] / k
 
     def values(self, u_local: np.ndarray, out: np.ndarray) -> None:
         """This rank's share of u_z at the probes into ``out`` (sum over ranks = the values)."""
@@ -339,7 +363,8 @@ class ExplicitSolver:
         mesh, facet_tags: from :func:`meshes.substrate.build_substrate_mesh`.
         material: the solid.
         options: discretisation and boundaries (:class:`SolverOptions`).
-        probe_points_m: (n, 3) points where u_z is recorded every step.
+        probe_points_m: (n, 3) points where u_z is recorded every step, or (n, k, 3): n
+            probes each the mean over k points (:class:`ProbeSet`).
 
     Attributes:
         V: the Q1 displacement space; ``u_fn`` the displacement Function (ghosts current).
@@ -400,12 +425,12 @@ class ExplicitSolver:
 
     @classmethod
     def from_case(cls, mesh, facet_tags, case) -> ExplicitSolver:
-        """The solver of a resolved case: its material, options and probe radii on y = 0."""
+        """The solver of a resolved case: its material, options and probes: at each probe
+        radius the mean of u_z over ``[run] probe_azimuths`` points evenly spaced on the face's
+        circle of that radius (over the quarter on the quarter model), the first on y = 0."""
         s = case.substrate
         material = ElasticMaterial(s.youngs_modulus_Pa, s.poisson_ratio, s.density_kg_m3)
-        radii = np.asarray(case.run.probe_radii_m, dtype=float)
-        probes = np.column_stack([radii, np.zeros_like(radii), np.zeros_like(radii)])
-        return cls(mesh, facet_tags, material, SolverOptions.from_case(case), probes)
+        return cls(mesh, facet_tags, material, SolverOptions.from_case(case), probe_rings(case))
 
     @staticmethod
     def build_mesh(case, comm):

@@ -135,6 +135,7 @@ BAD = [
     ("run.dt_s=-1e-6", r"\[run\] dt_s = -1e-06: must be positive, or 0"),
     ("run.dt_safety=1.5", r"dt_safety = 1.5: must lie in \(0, 1\]"),
     ("run.max_dt_s=-1e-6", r"\[run\] max_dt_s = -1e-06: must be positive, or 0 for no cap"),
+    ("run.probe_azimuths=0", r"\[run\] probe_azimuths = 0: must be at least 1"),
     ("run.bulk_viscosity=1", r"bulk_viscosity = 1.0: must lie in \[0, 1\)"),
     ("run.progress_interval_s=0", r"progress_interval_s = 0.0: must be positive"),
     ("run.operator=fast", r"\[run\] operator = 'fast': must be one of"),
@@ -166,6 +167,13 @@ def test_bad_input_names_file_and_key(override, message):
     with pytest.raises(CaseError, match=message) as err:
         load_case(CASE1, [override])
     assert "case1.toml" in str(err.value)
+
+
+def test_ring_probes_are_refused_on_the_axisymmetric_substrate():
+    axi = ["substrate.geometry=axisymmetric", "run.probe_azimuths=8"]
+    with pytest.raises(CaseError, match=r"probe_azimuths = 8: must be 1 on the axisymmetric"):
+        load_case(CASE1, axi)
+    assert load_case(CASE1, ["run.probe_azimuths=8"]).run.probe_azimuths == 8
 
 
 def test_a_fixed_step_above_the_cap_is_refused():

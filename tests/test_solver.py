@@ -15,7 +15,7 @@ from petsc4py import PETSc
 from ancm_fenicsx import compat
 from ancm_fenicsx.face import FaceQuadrature, NodalForce
 from ancm_fenicsx.load import AnalyticalLoad, PressureLoad, UniformDiskLoad
-from ancm_fenicsx.solver import ExplicitSolver, SolverOptions, TimeStepError
+from ancm_fenicsx.solver import ExplicitSolver, SolverOptions, TimeStepError, probe_rings
 from ancm_fenicsx.substrate import ElasticMaterial
 from meshes.substrate import build_substrate_mesh
 
@@ -259,6 +259,30 @@ def test_one_and_two_ranks_agree(comm):
     for col in range(1, serial.shape[1]):
         scale = np.abs(serial[:, col]).max()
         np.testing.assert_allclose(parallel[:, col], serial[:, col], rtol=0, atol=1e-10 * scale)
+
+
+@pytest.mark.parametrize("quarter", [False, True])
+@pytest.mark.parametrize("n_azimuths", [1, 8])
+def test_a_ring_probe_is_the_mean_over_its_azimuths(comm, quarter, n_azimuths):
+    # u_z = a + b x + c y is exact in Q1: the probe at radius r is the mean over its points,
+    # a + b r <cos> + c r <sin>, which for the full ring of n >= 2 points is a
+    from types import SimpleNamespace
+
+    radii = [0.0, 0.5e-3, 1.0e-3, 1.7e-3]
+    run = SimpleNamespace(probe_radii_m=radii, probe_azimuths=n_azimuths, quarter=quarter)
+    points = probe_rings(SimpleNamespace(run=run))
+    assert points.shape == (4, n_azimuths, 3) and np.all(points[:, 0, 1] == 0.0)
+    solver = make_solver(comm, (6e-3, 6e-3, 2e-3), (250e-6, 400e-6), quarter, probe_points_m=points)
+    a, b, c = 1e-6, 2e-3, -3e-3
+    solver.u_fn.interpolate(lambda x: np.vstack([0 * x[0], 0 * x[0], a + b * x[0] + c * x[1]]))
+    mine = np.zeros(len(radii))
+    solver.probes.values(solver.u_fn.x.array, mine)
+    got = comm.allreduce(mine, op=MPI.SUM)
+    theta = (0.5 * np.pi if quarter else 2 * np.pi) * np.arange(n_azimuths) / n_azimuths
+    want = a + np.asarray(radii) * (b * np.cos(theta).mean() + c * np.sin(theta).mean())
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
+    if n_azimuths > 1 and not quarter:
+        np.testing.assert_allclose(got, a, rtol=0, atol=1e-15)
 
 
 def test_time_step_above_limit_is_refused(comm):
