@@ -239,6 +239,7 @@ def test_the_paper_study_file_plans_its_twenty_eight_runs():
         sph = by[f"{name}-sph"]
         assert sph.sph.dx_m == 62.5e-6 and sph.sph.distribution == "packed"
         assert sph.run.dt_s is None and sph.run.max_dt_s == 0.5e-6
+        assert sph.run.probe_azimuths == 64
     assert by["case1-E47400-ancm"].run.quarter and by["case1-E47400-ancm-ga"].run.quarter
     assert by["case3-ancm-rw"].run.quarter and by["case3-ancm-rw"].load.model == "rigid-wall-table"
     assert not by["case1-E47400-sph"].run.quarter
