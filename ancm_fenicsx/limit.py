@@ -36,6 +36,7 @@ __all__ = [
     "critical_modulus",
     "elastic_numbers",
     "error_limit",
+    "error_limits",
     "initial_elevation",
     "max_depression",
     "probe_metric",
@@ -281,3 +282,20 @@ def error_limit(
         within_again_Pa=tuple(float(v) for v in E[i:][e[i:] <= tol]),
         **samples,
     )
+
+
+def error_limits(
+    E_Pa: Sequence[float], errors: dict[str, Sequence[float]], tol: float = ERROR_TOLERANCE
+) -> dict[str, ErrorLimit | str]:
+    """:func:`error_limit` of every metric, or for a metric whose relative error is undefined
+    at some modulus (the SPH value is zero there, e.g. no elevation at all) the message saying
+    where, instead of a limit."""
+    out: dict[str, ErrorLimit | str] = {}
+    for metric, v in errors.items():
+        undefined = [float(e) for e, x in zip(E_Pa, v, strict=True) if not math.isfinite(x)]
+        if undefined:
+            where = ", ".join(f"{e:,.0f}" for e in undefined)
+            out[metric] = f"{metric}: no relative error at E = {where} Pa (the SPH value is zero)"
+        else:
+            out[metric] = error_limit(E_Pa, v, metric, tol)
+    return out

@@ -27,7 +27,7 @@ from mpi4py import MPI
 
 from . import figures as F
 from .config import parse_override
-from .limit import ErrorLimit, NoCrossingError, critical_modulus, elastic_numbers, error_limit
+from .limit import ErrorLimit, NoCrossingError, critical_modulus, elastic_numbers, error_limits
 from .models import MODELS
 from .results import RunResult
 from .sweep import Study, sweep
@@ -138,11 +138,13 @@ def _error_limits(both, say) -> tuple[dict, dict[str, ErrorLimit]]:
             say("  error limits need one droplet and one Poisson ratio across the moduli: skipped")
             return {"message": "the runs differ in droplet or Poisson ratio"}, {}
     E, errors = F.error_values(both)
-    found = {m: error_limit(E, v, m) for m, v in errors.items()}
-    result = {}
+    found = error_limits(E, errors)
+    result: dict = {}
     for metric, el in found.items():
-        variant = both[0][0].model.upper()
-        say(f"  {variant}: {el}")
+        say(f"  {both[0][0].model.upper()}: {el}")
+        if isinstance(el, str):
+            result[metric] = {"status": "undefined", "message": el, "E_limit_Pa": None}
+            continue
         result[metric] = {
             "status": el.status,
             "E_limit_Pa": el.E_limit_Pa,
@@ -153,7 +155,7 @@ def _error_limits(both, say) -> tuple[dict, dict[str, ErrorLimit]]:
             "E_Pa": el.E_Pa,
             "errors": el.errors,
         }
-    return result, found
+    return result, {m: el for m, el in found.items() if isinstance(el, ErrorLimit)}
 
 
 def run_study(path: Path, args: argparse.Namespace, comm: MPI.Comm) -> int:

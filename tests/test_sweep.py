@@ -19,6 +19,7 @@ from ancm_fenicsx.limit import (
     critical_modulus,
     elastic_numbers,
     error_limit,
+    error_limits,
     initial_elevation,
     max_depression,
 )
@@ -132,6 +133,14 @@ def test_error_limit_is_the_first_exceedance_from_the_stiff_side():
 def test_error_limit_rejects_bad_samples(E, e, tol):
     with pytest.raises(ValueError):
         error_limit(E, e, tol=tol)
+
+
+def test_an_undefined_error_is_said_and_the_other_metrics_still_get_their_limit():
+    # a short run in which SPH shows no elevation at 200 kPa: (a - 0) / 0 is undefined there
+    E = [2e5, 47400.0, 4740.0]
+    found = error_limits(E, {"elevation": [math.nan, 0.5, 0.2], "peak": [0.01, 0.05, 0.3]})
+    assert isinstance(found["elevation"], str) and "200,000" in found["elevation"]
+    assert found["peak"].status == "crossing" and found["peak"].bracket_Pa == (4740.0, 47400.0)
 
 
 def test_elastic_numbers_of_case3():
@@ -305,8 +314,9 @@ def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp
     limits = crit["ancm"]["error_limits"]
     assert set(limits) == set(ERROR_METRICS)
     for el in limits.values():
-        assert el["status"] in ("crossing", "within at every modulus", "beyond at every modulus")
-        assert (el["E_limit_Pa"] is None) == (el["elastic_numbers"] is None)
+        statuses = ("crossing", "within at every modulus", "beyond at every modulus", "undefined")
+        assert el["status"] in statuses
+        assert (el["E_limit_Pa"] is None) == (el.get("elastic_numbers") is None)
     rows = list(csv.DictReader((out / "table.csv").open()))
     by_E = {float(r["E_Pa"]): r for r in rows if r["model"] == "ANCM"}
     for E, e in zip(limits["peak_force"]["E_Pa"], limits["peak_force"]["errors"], strict=True):
