@@ -2,7 +2,7 @@
 
     mpirun -n 2 .venv/bin/ancm run cases/case1.toml --model ancm --out results/case1-ancm
     mpirun -n 2 .venv/bin/ancm study cases/study.toml --out results/parametric
-    .venv/bin/ancm rigid-wall-table cases/case1.toml --out cases/loads/rigid-wall-R0_24.h5
+    .venv/bin/ancm rigid-wall-table cases/case1.toml --out cases/loads/rigid-wall-packed-R0_24.h5
     .venv/bin/ancm plot results/case1-ancm [results/case1-sph ...]
 
 ``cases/run_case.py`` is ``ancm run`` as a script; ``ancm run ... --restart`` continues a

@@ -258,8 +258,7 @@ def probe_rings(case) -> np.ndarray:
     theta = (0.5 * np.pi if case.run.quarter else 2.0 * np.pi) * np.arange(n) / n
     pts = np.zeros((radii.size, n, 3))
     pts[:, :, 0] = radii[:, None] * np.cos(theta)[None, :]
-    pts[:, :, 1] = radii[:, None] * np.sin(theta)[None, :]
-    pts[:, 0, 1] = 0.0  # exactly on y = 0 (the single-point probe of earlier runs)
+    pts[:, :, 1] = radii[:, None] * np.sin(theta)[None, :]  # (theta = 0: exactly y = 0)
     return pts
 
 
@@ -282,7 +281,6 @@ class ProbeSet:
         pts = pts.reshape(-1, 1, 3) if pts.ndim < 3 else pts
         n, k = pts.shape[:2]
         self.points_m = pts[:, 0, :]  # each probe's first point: (r, 0, 0) for a ring
-        self.points_per_probe = k
         where = PointLocator(V.mesh, pts.reshape(-1, 3), "probe points")
         bs, n_cell_nodes = V.dofmap.index_map_bs, V.dofmap.cell_dofs(0).size
         self.dofs = np.full((n, k * n_cell_nodes), -1, dtype=np.int64)
