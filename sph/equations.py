@@ -482,12 +482,11 @@ def continuity_pass(particles, lists, constants, rec, drho, pairs):
         constants: :class:`FluidConstants` (``h_m``, ``c0_m_s``, ``delta`` read).
         rec: the particles' records (:func:`continuity_records_into`), shape (N, 8).
         drho: Output, shape (N,).
-        pairs: :class:`PairLists`, written (check ``count.max()`` against the capacity).
+        pairs: :class:`PairLists` at least as long as the Verlet lists, written.
     """
     pj = pairs.j
     pf = pairs.f
     pc = pairs.count
-    cap = pj.shape[1]
     ms = particles.mass_kg
     m0 = particles.uniform_mass_kg
     uniform = m0 == m0  # (not NaN)
@@ -503,12 +502,10 @@ def continuity_pass(particles, lists, constants, rec, drho, pairs):
         xi = rec[k, 0]
         yi = rec[k, 1]
         zi = rec[k, 2]
-        vxi = rec[k, 3]
-        vyi = rec[k, 4]
-        vzi = rec[k, 5]
-        rho_i = rec[k, 6]
-        s_rho = 0.0
-        s_dif = 0.0
+        # Two loops, the same arithmetic in the same order: the first keeps the list entries
+        # within 2h (their r^2 parked in pf) without a branch, the second sums over them. One
+        # loop with a "continue" on r^2 took twice as long: the support test is a branch that
+        # fails at random for a third of the entries, and the square roots wait on it.
         c = 0
         for t in range(nbr_count[k]):
             m = nbr[k, t]
@@ -516,22 +513,28 @@ def continuity_pass(particles, lists, constants, rec, drho, pairs):
             dy = yi - rec[m, 1]
             dz = zi - rec[m, 2]
             r2 = dx * dx + dy * dy + dz * dz
-            if r2 >= r2max:
-                continue
+            pj[k, c] = m  # (c <= t < capacity: the pair lists are as long as the Verlet lists)
+            pf[k, c] = r2
+            c += r2 < r2max
+        vxi = rec[k, 3]
+        vyi = rec[k, 4]
+        vzi = rec[k, 5]
+        rho_i = rec[k, 6]
+        s_rho = 0.0
+        s_dif = 0.0
+        for t in range(c):
+            m = pj[k, t]
             # grad_i W_ij = F_ij x_ij with F_ij = (dW/dr) / r.
-            f_ij = wendland_c2_gradient_factor_hoisted(r2, inv_h, gconst)
-            if c < cap:
-                pj[k, c] = m
-                pf[k, c] = f_ij
-            c += 1
+            f_ij = wendland_c2_gradient_factor_hoisted(pf[k, t], inv_h, gconst)
+            pf[k, t] = f_ij
             s_rho += continuity_pair(
                 m0 if uniform else ms[m],
                 vxi - rec[m, 3],
                 vyi - rec[m, 4],
                 vzi - rec[m, 5],
-                f_ij * dx,
-                f_ij * dy,
-                f_ij * dz,
+                f_ij * (xi - rec[m, 0]),
+                f_ij * (yi - rec[m, 1]),
+                f_ij * (zi - rec[m, 2]),
             )
             s_dif += delta_sph_pair(coef, rho_i, rec[m, 6], rec[m, 7], f_ij)
         drho[k] = s_rho + s_dif

@@ -186,9 +186,9 @@ def neighbour_lists(
             count,
         )
         most = int(count.max()) if n else 0
-        if most <= cap:
+        if most < cap:  # (one slot spare: _fill_columns parks rejected candidates there)
             return nbr, count
-        cap = max(2 * cap, most)
+        cap = max(2 * cap, most + 1)
 
 
 def cell_list_neighbours(
@@ -238,8 +238,13 @@ def _fill_columns(xs, cell_start, cell_ijk, dims, reach, radius_m, nbr, count):
     # cell index), so each column's 2 reach + 1 cells are one contiguous range. (Trimming each
     # column to the z-range within the radius visits 40 % fewer candidates but was measured
     # 50 % slower: the per-column arithmetic costs more than the distance checks it saves.)
+    # The candidate is written whether it is in range or not and kept by counting it (no
+    # branch: the test fails at random for most candidates, and the branch's mispredictions
+    # made the build 1.7 times slower). So the slot after a list's last entry is scratch: a
+    # list fits only if count < capacity, and past the capacity the last slot is overwritten;
+    # the caller sees count >= capacity and builds again with longer lists.
     n = xs.shape[0]
-    cap = nbr.shape[1]
+    last = nbr.shape[1] - 1
     r2max = radius_m * radius_m
     for k in prange(n):
         cnt = 0
@@ -258,10 +263,8 @@ def _fill_columns(xs, cell_start, cell_ijk, dims, reach, radius_m, nbr, count):
                     d0 = xk - xs[m, 0]
                     d1 = yk - xs[m, 1]
                     d2 = zk - xs[m, 2]
-                    if d0 * d0 + d1 * d1 + d2 * d2 < r2max and m != k:
-                        if cnt < cap:
-                            nbr[k, cnt] = m
-                        cnt += 1
+                    nbr[k, min(cnt, last)] = m
+                    cnt += (d0 * d0 + d1 * d1 + d2 * d2 < r2max) & (m != k)
         count[k] = cnt
 
 
@@ -482,9 +485,10 @@ class VerletLists:
                 self.count,
             )
             most = int(self.count.max()) if self.count.size else 0
-            if most <= self.nbr.shape[1]:
+            if most < self.nbr.shape[1]:  # (one slot spare, see _fill_columns)
                 break
-            self.nbr = np.empty((self.nbr.shape[0], max(2 * self.nbr.shape[1], most)), np.int32)
+            cap = max(2 * self.nbr.shape[1], most + 1)
+            self.nbr = np.empty((self.nbr.shape[0], cap), np.int32)
         self._grid = (cl.origin_m, cl.cell_size_m, cl.dims, cl.cell_start)
         self._built = True
         self.n_builds += 1

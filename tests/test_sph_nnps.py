@@ -39,6 +39,21 @@ def test_rebuild_orders_points_by_cell_and_lists_every_pair(seed):
     assert not lists.stale(xs)
 
 
+@pytest.mark.parametrize("spare", [-1, 0, 1])
+def test_a_list_as_long_as_the_capacity_is_rebuilt_complete(spare):
+    """The build parks rejected candidates in the slot after a list's last entry, so a list
+    that exactly fills its capacity must not be accepted (its last entry would be a
+    candidate's): capacities one below, equal to and one above the longest list."""
+    x = _points(2)
+    longest = int(_built(x)[0].count.max())
+    lists = VerletLists(x.shape[0], R_INT + SKIN, SKIN, capacity=longest + spare)
+    xs = np.ascontiguousarray(x[lists.rebuild(x)])
+    assert lists.count.max() < lists.nbr.shape[1]
+    ref = brute_force_neighbours(xs, R_INT + SKIN)
+    for k in range(xs.shape[0]):
+        assert np.array_equal(np.sort(lists.nbr[k, : lists.count[k]]), ref[k])
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_lists_are_never_stale_while_a_pair_is_missing(seed):
     """The exact criterion: whenever stale() says the lists are good, brute force finds no
