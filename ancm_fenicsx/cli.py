@@ -19,6 +19,7 @@ import argparse
 import logging
 import os
 import sys
+from functools import partial
 from pathlib import Path
 
 __all__ = ["main", "quiet_compiler_logs"]
@@ -121,7 +122,7 @@ def _rigid_wall_table(args: argparse.Namespace, comm) -> int:
         from sph import use_all_cores
 
         use_all_cores()
-        say = (lambda *a, **k: None) if args.quiet else print
+        say = (lambda *a, **k: None) if args.quiet else partial(print, flush=True)  # (logs)
         path = make_rigid_wall_table(case, args.out, args.sample_interval, say=say)
         say(f"wrote {path}")
     wait_for_root(comm)

@@ -74,6 +74,7 @@ __all__ = [
     "momentum_records_into",
     "continuity_pass",
     "momentum_pass",
+    "momentum_pass_for",
     "fluid_constants",
     "continuity_rates",
     "momentum_rates",
@@ -541,73 +542,102 @@ def continuity_pass(particles, lists, constants, rec, drho, pairs):
         pc[k] = c
 
 
-@njit(parallel=True, error_model="numpy")
-def momentum_pass(particles, pairs, constants, rec, acc):
-    """Fluid acceleration of every particle into ``acc`` (m/s^2), allocation-free.
+def _make_momentum_pass(artificial_viscosity: bool, viscous: bool):
+    # The momentum pass with its two optional terms compiled in or out (numba freezes the
+    # closure's booleans): with the artificial viscosity's branch in the pair loop, the pass
+    # took 15 % longer at alpha = 0 (what every case runs) than without it.
+    @njit(parallel=True, error_model="numpy")
+    def momentum_pass(particles, pairs, constants, rec, acc):
+        """Fluid acceleration of every particle into ``acc`` (m/s^2), allocation-free.
 
-    ``dv_i/dt = sum_j (pressure_pair + artificial_viscosity_pair) grad_i W_ij +
-    morris_viscosity_pair v_ij`` over the pairs of ``i`` within ``2h``, with the kernel
-    factors the first pass stored at the same positions.
+        ``dv_i/dt = sum_j (pressure_pair + artificial_viscosity_pair) grad_i W_ij +
+        morris_viscosity_pair v_ij`` over the pairs of ``i`` within ``2h``, with the kernel
+        factors the first pass stored at the same positions.
+
+        Args:
+            particles: :class:`ParticleArrays` in the lists' order (masses, and the densities
+                for the artificial viscosity, read).
+            pairs: :class:`PairLists` of :func:`continuity_pass` at these positions.
+            constants: :class:`FluidConstants`.
+            rec: the particles' records (:func:`momentum_records_into`), shape (N, 8).
+            acc: Output, shape (N, 3).
+        """
+        rhos = particles.rho_kg_m3
+        ms = particles.mass_kg
+        m0 = particles.uniform_mass_kg
+        uniform = m0 == m0  # (not NaN)
+        pj = pairs.j
+        pf = pairs.f
+        pc = pairs.count
+        h_m = constants.h_m
+        c0_m_s = constants.c0_m_s
+        nu_m2_s = constants.nu_m2_s
+        alpha = constants.alpha
+        n = rec.shape[0]
+        eta2 = 0.01 * h_m * h_m
+        for k in prange(n):
+            xi = rec[k, 0]
+            yi = rec[k, 1]
+            zi = rec[k, 2]
+            vxi = rec[k, 3]
+            vyi = rec[k, 4]
+            vzi = rec[k, 5]
+            pr2_i = rec[k, 6]
+            inv_rho_i = rec[k, 7]
+            s_ax = 0.0
+            s_ay = 0.0
+            s_az = 0.0
+            for t in range(pc[k]):
+                m = pj[k, t]
+                f_ij = pf[k, t]
+                dx = xi - rec[m, 0]
+                dy = yi - rec[m, 1]
+                dz = zi - rec[m, 2]
+                r2 = dx * dx + dy * dy + dz * dz
+                m_j = m0 if uniform else ms[m]
+                vx = vxi - rec[m, 3]
+                vy = vyi - rec[m, 4]
+                vz = vzi - rec[m, 5]
+                fp = pressure_pair(m_j, pr2_i, rec[m, 6])
+                if artificial_viscosity and alpha != 0.0:
+                    vdotx = vx * dx + vy * dy + vz * dz
+                    fp += artificial_viscosity_pair(
+                        alpha, c0_m_s, h_m, m_j, rhos[k], rhos[m], vdotx, r2, eta2
+                    )
+                fv = 0.0
+                if viscous and nu_m2_s != 0.0:
+                    fv = morris_viscosity_pair(m_j, nu_m2_s, inv_rho_i, rec[m, 7], f_ij, r2, eta2)
+                s_ax += f_ij * (fp * dx) + fv * vx
+                s_ay += f_ij * (fp * dy) + fv * vy
+                s_az += f_ij * (fp * dz) + fv * vz
+            acc[k, 0] = s_ax
+            acc[k, 1] = s_ay
+            acc[k, 2] = s_az
+
+    return momentum_pass
+
+
+#: The momentum pass with every term (each switched off at run time by a zero coefficient).
+momentum_pass = _make_momentum_pass(True, True)
+_MOMENTUM_PASSES = {
+    (av, visc): _make_momentum_pass(av, visc) for av in (False, True) for visc in (False, True)
+}
+
+
+def momentum_pass_for(alpha: float, nu_m2_s: float):
+    """:func:`momentum_pass` compiled without the terms whose coefficient is zero.
+
+    The same arithmetic as :func:`momentum_pass` for these coefficients (bitwise), with no
+    branch on them in the pair loop.
 
     Args:
-        particles: :class:`ParticleArrays` in the lists' order (masses, and the densities
-            for the artificial viscosity, read).
-        pairs: :class:`PairLists` of :func:`continuity_pass` at these positions.
-        constants: :class:`FluidConstants`.
-        rec: the particles' records (:func:`momentum_records_into`), shape (N, 8).
-        acc: Output, shape (N, 3).
+        alpha: Artificial-viscosity coefficient (0 = off).
+        nu_m2_s: Kinematic viscosity (m^2/s, 0 = inviscid).
+
+    Returns:
+        The compiled pass, called as :func:`momentum_pass`.
     """
-    rhos = particles.rho_kg_m3
-    ms = particles.mass_kg
-    m0 = particles.uniform_mass_kg
-    uniform = m0 == m0  # (not NaN)
-    pj = pairs.j
-    pf = pairs.f
-    pc = pairs.count
-    h_m = constants.h_m
-    c0_m_s = constants.c0_m_s
-    nu_m2_s = constants.nu_m2_s
-    alpha = constants.alpha
-    n = rec.shape[0]
-    eta2 = 0.01 * h_m * h_m
-    for k in prange(n):
-        xi = rec[k, 0]
-        yi = rec[k, 1]
-        zi = rec[k, 2]
-        vxi = rec[k, 3]
-        vyi = rec[k, 4]
-        vzi = rec[k, 5]
-        pr2_i = rec[k, 6]
-        inv_rho_i = rec[k, 7]
-        s_ax = 0.0
-        s_ay = 0.0
-        s_az = 0.0
-        for t in range(pc[k]):
-            m = pj[k, t]
-            f_ij = pf[k, t]
-            dx = xi - rec[m, 0]
-            dy = yi - rec[m, 1]
-            dz = zi - rec[m, 2]
-            r2 = dx * dx + dy * dy + dz * dz
-            m_j = m0 if uniform else ms[m]
-            vx = vxi - rec[m, 3]
-            vy = vyi - rec[m, 4]
-            vz = vzi - rec[m, 5]
-            fp = pressure_pair(m_j, pr2_i, rec[m, 6])
-            if alpha != 0.0:
-                vdotx = vx * dx + vy * dy + vz * dz
-                fp += artificial_viscosity_pair(
-                    alpha, c0_m_s, h_m, m_j, rhos[k], rhos[m], vdotx, r2, eta2
-                )
-            fv = 0.0
-            if nu_m2_s != 0.0:
-                fv = morris_viscosity_pair(m_j, nu_m2_s, inv_rho_i, rec[m, 7], f_ij, r2, eta2)
-            s_ax += f_ij * (fp * dx) + fv * vx
-            s_ay += f_ij * (fp * dy) + fv * vy
-            s_az += f_ij * (fp * dz) + fv * vz
-        acc[k, 0] = s_ax
-        acc[k, 1] = s_ay
-        acc[k, 2] = s_az
+    return _MOMENTUM_PASSES[(alpha != 0.0, nu_m2_s != 0.0)]
 
 
 @lru_cache(maxsize=64)
@@ -728,7 +758,7 @@ def momentum_rates(
     continuity_records_into(particles, rec)
     continuity_pass(particles, NeighbourLists(nbr, nbr_count), constants, rec, drho, pairs)
     momentum_records_into(particles, ps_pa, rec)
-    momentum_pass(particles, pairs, constants, rec, acc)
+    momentum_pass_for(alpha, nu_m2_s)(particles, pairs, constants, rec, acc)
     return acc
 
 

@@ -40,7 +40,7 @@ from .equations import (
     continuity_pass,
     continuity_records_into,
     fluid_constants,
-    momentum_pass,
+    momentum_pass_for,
     momentum_records_into,
     pair_lists,
     pressures,
@@ -267,6 +267,7 @@ class DropletSolver:
         self._momentum_constants = fluid_constants(
             h, c0, self.nu_m2_s, 0.0, params.artificial_viscosity_alpha
         )
+        self._momentum_pass = momentum_pass_for(params.artificial_viscosity_alpha, self.nu_m2_s)
         self._ensure_neighbours()  # from here on the arrays are in cell order
 
     # ------------------------------------------------------------------ construction
@@ -452,7 +453,9 @@ class DropletSolver:
             self._pairs_fresh = True
         pressures_into(self.rho_kg_m3, self.rho0_kg_m3, self.c0_m_s, self._p)
         momentum_records_into(self._particles, self._p, rec)
-        momentum_pass(self._particles, self._pairs, self._momentum_constants, rec, self.acc_m_s2)
+        self._momentum_pass(
+            self._particles, self._pairs, self._momentum_constants, rec, self.acc_m_s2
+        )
         add_external_force(
             self.acc_m_s2,
             self.external_force_N,

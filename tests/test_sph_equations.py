@@ -3,8 +3,26 @@
 import numpy as np
 import pytest
 
-from sph.equations import fluid_rates, pressures
-from sph.nnps import brute_force_neighbours, build_cell_list, cell_list_neighbours
+from sph.equations import (
+    RECORD_WIDTH,
+    NeighbourLists,
+    ParticleArrays,
+    continuity_pass,
+    continuity_records_into,
+    fluid_constants,
+    fluid_rates,
+    momentum_pass,
+    momentum_pass_for,
+    momentum_records_into,
+    pair_lists,
+    pressures,
+)
+from sph.nnps import (
+    brute_force_neighbours,
+    build_cell_list,
+    cell_list_neighbours,
+    neighbour_lists,
+)
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -69,7 +87,8 @@ def _reference_rates(x, v, rho, m, rho0, h, c0, nu, delta, alpha):
 
 @pytest.mark.parametrize("masses", ["uniform", "varied"])  # the passes' two mass paths
 @pytest.mark.parametrize(
-    ("nu", "delta", "alpha"), [(0.0, 0.0, 0.0), (1e-3, 0.1, 0.0), (1e-3, 0.1, 0.2)]
+    ("nu", "delta", "alpha"),
+    [(0.0, 0.0, 0.0), (1e-3, 0.1, 0.0), (0.0, 0.1, 0.2), (1e-3, 0.1, 0.2)],
 )
 def test_rates_match_dense_reference(nu, delta, alpha, masses):
     rng = np.random.default_rng(0)
@@ -93,3 +112,34 @@ def test_rates_match_dense_reference(nu, delta, alpha, masses):
     assert np.abs(acc - racc).max() <= 1e-12 * np.abs(racc).max()
     # Pairwise antisymmetric forces: total momentum rate is zero to round-off.
     assert np.abs((m[:, None] * acc).sum(0)).max() <= 1e-13 * np.abs(m[:, None] * acc).sum()
+
+
+@pytest.mark.parametrize("alpha", [0.0, 0.2])
+@pytest.mark.parametrize("nu", [0.0, 1e-3])
+def test_the_specialised_momentum_pass_is_the_general_one(nu, alpha):
+    """momentum_pass_for compiles the zero-coefficient terms out: the same accelerations, to
+    the bit, as the pass that switches them off at run time."""
+    rng = np.random.default_rng(3)
+    dx, rho0, c0 = 1e-3, 1000.0, 10.0
+    h = 1.3 * dx
+    g = np.arange(6) * dx
+    x = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    x = x + rng.normal(0.0, 0.1 * dx, x.shape)
+    x = np.ascontiguousarray(x[build_cell_list(x, 2.0 * h).order])
+    n = x.shape[0]
+    particles = ParticleArrays(
+        x, rng.normal(0.0, 0.1, x.shape), rho0 * (1.0 + rng.normal(0.0, 0.01, n)), np.ones(n)
+    )
+    nbr, cnt = neighbour_lists(x, build_cell_list(x, 2.0 * h), 2.0 * h)
+    pairs, rec, drho = pair_lists(nbr), np.empty((n, RECORD_WIDTH)), np.empty(n)
+    continuity_records_into(particles, rec)
+    continuity_pass(
+        particles, NeighbourLists(nbr, cnt), fluid_constants(h, c0, 0, 0, 0), rec, drho, pairs
+    )
+    momentum_records_into(particles, pressures(rec[:, 6].copy(), rho0, c0), rec)
+    constants = fluid_constants(h, c0, nu, 0.0, alpha)
+    general, special = np.empty((n, 3)), np.empty((n, 3))
+    momentum_pass(particles, pairs, constants, rec, general)
+    momentum_pass_for(alpha, nu)(particles, pairs, constants, rec, special)
+    assert np.abs(general).max() > 0.0
+    assert np.array_equal(general, special)
