@@ -270,11 +270,13 @@ def test_a_missing_rigid_wall_table_is_refused_with_the_key(overrides, match):
         case_pressure_load(load_case(REPO / "cases/case1.toml", overrides))
 
 
-#: the shipped tables: (file, R0 / dx, droplet); the case files name the packed R0/24 one
+#: the shipped tables: (file, R0 / dx, droplet, the case file of its droplet); cases 1-5 name
+#: the packed R0/24 one, the transfer check's U0 = 3 m/s droplet its own
 SHIPPED = [
-    ("cases/loads/rigid-wall-packed-R0_24.h5", 24, "packed"),
-    ("cases/loads/rigid-wall-packed-R0_16.h5", 16, "packed"),
-    ("cases/loads/rigid-wall-R0_24.h5", 24, "lattice"),
+    ("cases/loads/rigid-wall-packed-R0_24.h5", 24, "packed", "case1.toml"),
+    ("cases/loads/rigid-wall-packed-R0_16.h5", 16, "packed", "case1.toml"),
+    ("cases/loads/rigid-wall-R0_24.h5", 24, "lattice", "case1.toml"),
+    ("cases/loads/rigid-wall-packed-U3-R0_24.h5", 24, "packed", "transfer-U3.toml"),
 ]
 
 
@@ -288,9 +290,9 @@ def test_the_case_files_name_the_packed_r0_24_table():
         assert case.sph.distribution == "packed" and case.sph.dx_m == pytest.approx(62.5e-6)
 
 
-@pytest.mark.parametrize("path, r0_over_dx, distribution", SHIPPED)
-def test_a_shipped_table_is_case_1s_droplet_and_carries_its_wall_force(
-    path, r0_over_dx, distribution
+@pytest.mark.parametrize("path, r0_over_dx, distribution, case_file", SHIPPED)
+def test_a_shipped_table_is_its_cases_droplet_and_carries_its_wall_force(
+    path, r0_over_dx, distribution, case_file
 ):
     import h5py
 
@@ -298,7 +300,9 @@ def test_a_shipped_table_is_case_1s_droplet_and_carries_its_wall_force(
     from ancm_fenicsx.results import moving_average, trapezoid
     from tests.conftest import REPO
 
-    drop = load_case(REPO / "cases/case1.toml").droplet
+    case = load_case(REPO / "cases" / case_file)
+    assert case.load.rigid_wall_table == str(REPO / path) or case_file == "case1.toml"
+    drop = case.droplet
     with h5py.File(REPO / path, "r") as f:
         d = {k: f[k][()] for k in ("t_s", "r_m", "p_Pa", "wall/time_s", "wall/force_N")}
         d["attrs"] = dict(f.attrs)
