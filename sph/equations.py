@@ -544,8 +544,8 @@ def continuity_pass(particles, lists, constants, rec, drho, pairs):
 
 def _make_momentum_pass(artificial_viscosity: bool, viscous: bool):
     # The momentum pass with its two optional terms compiled in or out (numba freezes the
-    # closure's booleans): with the artificial viscosity's branch in the pair loop, the pass
-    # took 15 % longer at alpha = 0 (what every case runs) than without it.
+    # closure's booleans): with both terms' run-time branches in the pair loop, the pass took
+    # about 15 % longer at alpha = 0 (what every case runs) in isolation.
     @njit(parallel=True, error_model="numpy")
     def momentum_pass(particles, pairs, constants, rec, acc):
         """Fluid acceleration of every particle into ``acc`` (m/s^2), allocation-free.
