@@ -544,8 +544,8 @@ def continuity_pass(particles, lists, constants, rec, drho, pairs):
 
 def _make_momentum_pass(artificial_viscosity: bool, viscous: bool):
     # The momentum pass with its two optional terms compiled in or out (numba freezes the
-    # closure's booleans): with both terms' run-time branches in the pair loop, the pass took
-    # about 15 % longer at alpha = 0 (what every case runs) in isolation.
+    # closure's booleans). At alpha = 0 (what every case runs), in isolation on a noisy
+    # machine, the fastest of 21 calls: 15.3-22.1 ms against 16.8-26.0 ms with the branches.
     @njit(parallel=True, error_model="numpy")
     def momentum_pass(particles, pairs, constants, rec, acc):
         """Fluid acceleration of every particle into ``acc`` (m/s^2), allocation-free.
@@ -617,11 +617,11 @@ def _make_momentum_pass(artificial_viscosity: bool, viscous: bool):
     return momentum_pass
 
 
-#: The momentum pass with every term (each switched off at run time by a zero coefficient).
-momentum_pass = _make_momentum_pass(True, True)
 _MOMENTUM_PASSES = {
     (av, visc): _make_momentum_pass(av, visc) for av in (False, True) for visc in (False, True)
 }
+#: The momentum pass with every term (each switched off at run time by a zero coefficient).
+momentum_pass = _MOMENTUM_PASSES[(True, True)]
 
 
 def momentum_pass_for(alpha: float, nu_m2_s: float):

@@ -288,6 +288,8 @@ def test_the_case_files_name_the_packed_r0_24_table():
         case = load_case(REPO / f"cases/case{n}.toml")
         assert case.load.rigid_wall_table == str(REPO / SHIPPED[0][0])
         assert case.sph.distribution == "packed" and case.sph.dx_m == pytest.approx(62.5e-6)
+    transfer = load_case(REPO / "cases/transfer-U3.toml")
+    assert transfer.load.rigid_wall_table == str(REPO / SHIPPED[3][0])
 
 
 @pytest.mark.parametrize("path, r0_over_dx, distribution, case_file", SHIPPED)
@@ -300,13 +302,13 @@ def test_a_shipped_table_is_its_cases_droplet_and_carries_its_wall_force(
     from ancm_fenicsx.results import moving_average, trapezoid
     from tests.conftest import REPO
 
-    case = load_case(REPO / "cases" / case_file)
-    assert case.load.rigid_wall_table == str(REPO / path) or case_file == "case1.toml"
-    drop = case.droplet
+    drop = load_case(REPO / "cases" / case_file).droplet
     with h5py.File(REPO / path, "r") as f:
         d = {k: f[k][()] for k in ("t_s", "r_m", "p_Pa", "wall/time_s", "wall/force_N")}
         d["attrs"] = dict(f.attrs)
     a = d["attrs"]
+    for key in ("radius_m", "speed_m_s", "density_kg_m3"):
+        assert a[key] == pytest.approx(drop[key], rel=1e-12)
     assert a["dx_m"] == pytest.approx(drop.radius_m / r0_over_dx, rel=1e-12)
     assert a.get("distribution", "lattice") == distribution  # tables before the key: lattice
     assert a["reynolds_number"] == pytest.approx(2 * drop.radius_m * drop.speed_m_s / 1e-6)
