@@ -101,6 +101,11 @@ def build_solver(case: Case, comm: MPI.Comm, mesh_data=None):
 _MAX_STEPS = 10**8
 
 
+def _known(seconds: float) -> float | None:
+    """A wall time for the summary, None where it is not known (NaN)."""
+    return None if math.isnan(seconds) else seconds
+
+
 def _io_message(err: OSError) -> str:
     where = f" {err.filename}" if err.filename else ""
     return f"could not write{where}: {err.strerror or err} (is the disk full?)"
@@ -241,6 +246,8 @@ class _Run:
         fields_done = None if resumed is None else resumed[1]["run/field_times_s"].size
         self.fields = FieldOutputs(self.solver, case, out, resume_count=fields_done)
         self.n0, self.energy_ref, self.restarted_at = 0, 0.0, None
+        # wall-clock seconds (all, loop) of the processes before this one: a restart adds them
+        self.wall_before_s, self.loop_wall_before_s = 0.0, 0.0
         self.checkpoints = {"count": 0, "bytes": 0, "seconds": 0.0}
         self._write_failure: str | None = None
         if resumed is not None:
@@ -280,6 +287,8 @@ class _Run:
             raise CheckpointError(f"{self.store.dir}: checkpoint {step} cannot continue: {whys[0]}")
         n_next, self.energy_ref = arrays["run/scalars"]
         self.n0 = self.restarted_at = int(n_next)
+        # (checkpoints written before the wall times were kept: the earlier time is unknown)
+        self.wall_before_s, self.loop_wall_before_s = arrays.get("run/wall_s", (math.nan,) * 2)
         self.fields.restore(arrays["run/field_times_s"])
         self.say(f"  restarted from the checkpoint after step {step} (t = {self.solver.t_s:.6g} s)")
 
@@ -418,8 +427,12 @@ class _Run:
     def _checkpoint(self, n_done: int, energy_ref: float) -> tuple[str, str] | None:
         """Write the checkpoint after ``n_done`` steps (collective); a write error as the
         reason to stop, else None."""
+        now = time.perf_counter()
         arrays = {
             "run/scalars": np.array([n_done, energy_ref]),
+            "run/wall_s": np.array(
+                [self.wall_before_s + now - self.wall0, self.loop_wall_before_s + now - self.loop0]
+            ),
             "run/field_times_s": np.array(self.fields.times_s, dtype=float),
         }
         parts = [("solver/", self.solver.checkpoint_state())]
@@ -486,7 +499,7 @@ class _Run:
         if now - self._last_print <= self.case.run.progress_interval_s:
             return
         self._last_print = now
-        rate = (now - self.loop0) / (n + 1)
+        rate = (now - self.loop0) / (n - self.n0 + 1)  # (the steps of this process)
         self.say(
             f"  step {n:>6d}/{self.n_steps}  t = {diag.time_s * 1e3:7.4f} ms  "
             f"wall {now - self.wall0:7.1f} s  ETA {rate * (self.n_steps - n):7.1f} s  "
@@ -501,6 +514,8 @@ class _Run:
         history.flush(status=status, complete=complete)
         loop_wall = time.perf_counter() - self.loop0
         wall = time.perf_counter() - self.wall0
+        steps_here = history.n - self.n0  # the steps this process ran (all if not restarted)
+        wall_all = self.wall_before_s + wall
         t = history.series("time")
         smoothed = self.model.smoothed_force
         force = history.series("force/applied" if smoothed else "force/surface")
@@ -520,9 +535,12 @@ class _Run:
                 "stable_step_s": st.power_s,
                 "courant_step_s": st.courant_s,
                 "end_time_s": float(t[-1]),
-                "wall_time_s": wall,
-                "loop_wall_time_s": loop_wall,
-                "seconds_per_step": loop_wall / max(history.n, 1),
+                "wall_time_s": _known(wall_all),
+                "loop_wall_time_s": _known(self.loop_wall_before_s + loop_wall),
+                "wall_time_this_process_s": wall,
+                "loop_wall_time_this_process_s": loop_wall,
+                "steps_this_process": steps_here,
+                "seconds_per_step": loop_wall / max(steps_here, 1),
                 "ranks": self.comm.size,
                 "quarter": solver.quarter,
                 "field_output_times_s": self.fields.times_s,
@@ -544,9 +562,15 @@ class _Run:
         if isinstance(self.pressure, AnalyticalLoad):
             summary["analytical_impulse_N_s"] = self.pressure.impulse_N_s(summary["end_time_s"])
         write_summary(self.out / "summary.json", summary)
+        restarted = ""
+        if self.restarted_at is not None:
+            before = (
+                "the time before unknown" if math.isnan(wall_all) else f"{wall_all:.1f} s in all"
+            )
+            restarted = f"; {steps_here} after the restart at step {self.restarted_at}, {before}"
         self.say(
             f"  {status}: {history.n - 1} steps in {wall:.1f} s "
-            f"({summary['seconds_per_step'] * 1e3:.2f} ms/step); peak surface force "
+            f"({summary['seconds_per_step'] * 1e3:.2f} ms/step{restarted}); peak surface force "
             f"{summary['peak_surface_force_N']:.4g} N at "
             f"{summary['peak_surface_force_time_s'] * 1e3:.3f} ms; "
             f"energy balance error {summary['energy_balance_error']:.2e}; outputs in {self.out}"

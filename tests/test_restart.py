@@ -130,6 +130,11 @@ def test_restart_equals_uninterrupted(shared_tmp, comm, monkeypatch, reference, 
         assert partial["time"].size == n_done
     s = run(_case(model), _model(model), out, comm, verbose=False, restart=True)
     assert s["complete"] and s["restarted_at_step"] == n_done
+    # the continued run's time per step is of the steps it ran; its wall time adds the first's
+    assert s["steps_this_process"] == s["n_steps"] + 1 - n_done
+    per_step = s["loop_wall_time_this_process_s"] / s["steps_this_process"]
+    assert s["seconds_per_step"] == pytest.approx(per_step, rel=1e-12)
+    assert s["wall_time_s"] > s["wall_time_this_process_s"] > 0
     ref = reference(model)
     if comm.rank == 0:
         a, b = _history(ref), _history(out)
