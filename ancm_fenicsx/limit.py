@@ -35,10 +35,12 @@ __all__ = [
     "NoCrossingError",
     "critical_modulus",
     "elastic_numbers",
+    "error_at_elastic_number",
     "error_limit",
     "error_limits",
     "initial_elevation",
     "max_depression",
+    "modulus_at_elastic_number",
     "probe_metric",
     "probe_series",
 ]
@@ -299,3 +301,46 @@ def error_limits(
         else:
             out[metric] = error_limit(E_Pa, v, metric, tol)
     return out
+
+
+def modulus_at_elastic_number(
+    elastic_number: float, density_kg_m3: float, speed_m_s: float
+) -> float:
+    """The modulus ``E = rho U0^2 / Pi`` [Pa] at which a droplet has the elastic number ``Pi``.
+
+    The inverse of :func:`elastic_numbers`' ``rho_U0^2/E``: how a limit measured on one droplet
+    is carried to another (same Poisson ratio, so ``rho U0^2 / mu`` carries with it).
+
+    Raises:
+        ValueError: for an elastic number, density or speed that is not positive.
+    """
+    if not (elastic_number > 0 and density_kg_m3 > 0 and speed_m_s > 0):
+        raise ValueError(
+            f"need positive elastic number, density and speed: {elastic_number}, "
+            f"{density_kg_m3}, {speed_m_s}"
+        )
+    return density_kg_m3 * speed_m_s**2 / elastic_number
+
+
+def error_at_elastic_number(
+    elastic_numbers_sampled: Sequence[float], errors: Sequence[float], elastic_number: float
+) -> float:
+    """A sampled error curve read at another elastic number: ``|error|``, linear in
+    ``log Pi`` between the two samples that bracket ``elastic_number`` (as :func:`error_limit`
+    interpolates), NaN outside the samples (no extrapolation).
+
+    Args:
+        elastic_numbers_sampled: the samples' ``rho U0^2 / E`` (any order, positive, distinct).
+        errors: the signed relative errors at them.
+        elastic_number: where to read the curve.
+    """
+    x = np.log(np.asarray(list(elastic_numbers_sampled), float))
+    e = np.abs(np.asarray(list(errors), float))
+    if x.size != e.size or x.size < 2 or np.unique(x).size != x.size:
+        raise ValueError("need the same number (>= 2) of distinct elastic numbers and errors")
+    order = np.argsort(x)
+    x, e = x[order], e[order]
+    xi = math.log(elastic_number)
+    if not x[0] <= xi <= x[-1]:
+        return math.nan
+    return float(np.interp(xi, x, e))

@@ -18,10 +18,12 @@ from ancm_fenicsx.limit import (
     NoCrossingError,
     critical_modulus,
     elastic_numbers,
+    error_at_elastic_number,
     error_limit,
     error_limits,
     initial_elevation,
     max_depression,
+    modulus_at_elastic_number,
 )
 from ancm_fenicsx.sweep import Study, SweepError, finished_status, plan, sweep
 from tests.conftest import REPO
@@ -148,6 +150,56 @@ def test_elastic_numbers_of_case3():
     n = elastic_numbers(12000.0, 815.546, 2.0, 0.499)
     assert n["rho_U0^2/E"] == pytest.approx(3262.184 / 12000.0, rel=1e-12)
     assert n["rho_U0^2/mu"] == pytest.approx(3262.184 / (12000.0 / 2.998), rel=1e-12)
+
+
+# ------------------------------------------------------------------ the transfer check
+def test_the_transfer_modulus_carries_the_elastic_number():
+    # case 3's Pi = 3262.184 / 12000 on the U0 = 3 m/s droplet (rho U0^2 = 7339.914 Pa): the
+    # modulus is 12,000 x (3/2)^2 = 27,000 Pa, and elastic_numbers gives Pi back
+    pi = elastic_numbers(12000.0, 815.546, 2.0, 0.499)["rho_U0^2/E"]
+    E = modulus_at_elastic_number(pi, 815.546, 3.0)
+    assert E == pytest.approx(27000.0, rel=1e-12)
+    assert elastic_numbers(E, 815.546, 3.0, 0.499)["rho_U0^2/E"] == pytest.approx(pi, rel=1e-12)
+    with pytest.raises(ValueError):
+        modulus_at_elastic_number(0.0, 815.546, 3.0)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_an_error_curve_is_read_at_another_elastic_number(sign):
+    # |error| linear in log Pi is read exactly between samples, NaN outside them
+    pi = 3262.184 / np.array([1e6, 2e5, 47400.0, 20000.0, 12000.0, 10000.0, 4740.0])
+    err = sign * (0.10 + 0.03 * np.log(pi / 0.2))
+    for x in (0.05, 0.2, 0.5):
+        assert error_at_elastic_number(pi, err, x) == pytest.approx(0.10 + 0.03 * np.log(x / 0.2))
+    assert math.isnan(error_at_elastic_number(pi, err, 1.0))  # softer than every sample
+    assert math.isnan(error_at_elastic_number(pi, err, 1e-3))  # stiffer than every sample
+
+
+def test_the_transfer_moduli_come_from_the_stiffest_limit(tmp_path, capsys):
+    # benchmarks/transfer_check.py moduli: the variant's limit is its stiffest metric limit
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("tc", REPO / "benchmarks/transfer_check.py")
+    tc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tc)
+    q = 815.546 * 4.0
+
+    def limit(E):
+        return {"status": "crossing", "E_limit_Pa": E, "elastic_numbers": {"rho_U0^2/E": q / E}}
+
+    limits = {
+        "peak_force": limit(15000.0),
+        "l2_history_r1mm": limit(30000.0),
+        "max_depression_r1mm": {"status": "within at every modulus", "E_limit_Pa": None},
+    }
+    path = tmp_path / "critical.json"
+    path.write_text(json.dumps({"ancm-rw": {"error_limits": limits}}))
+    assert tc.main(["moduli", str(path)]) == 0  # (each rank its own file and output)
+    # Pi = 3262.184 / 30000; the U0 = 3 m/s droplet: E = 30000 x 2.25 and half of it
+    assert "E = [67500, 33750]" in capsys.readouterr().out
+    limits.pop("peak_force"), limits.pop("l2_history_r1mm")
+    path.write_text(json.dumps({"ancm-rw": {"error_limits": limits}}))
+    assert tc.main(["moduli", str(path)]) == 2  # no metric crosses: nothing to transfer
 
 
 def test_refinement_bisects_the_elevation_crossing_in_log_e_whatever_the_other_models():
