@@ -11,11 +11,11 @@ same error, if ``Pi`` is the number that carries the limit. Three steps:
     .venv/bin/python benchmarks/transfer_check.py compare --out docs/figures/transfer
 
 ``moduli`` prints the variant's limit (the stiffest of its metrics' limits: where the first
-metric leaves 10 %) and the transfer droplet's moduli at that ``Pi`` and at ``2 Pi``, for the
-study file ``cases/transfer.toml``. ``compare`` reads both studies' finished runs and prints, per
-metric, the transfer droplet's error beside the study's error read at the same ``Pi`` (linear in
-log Pi between the study's samples), writes them to ``transfer.json`` and plots ``|error|``
-against ``Pi`` (``error_vs_Pi.png``).
+metric leaves 10 %; ``--metric NAME`` for one metric's own) and the transfer droplet's moduli
+at that ``Pi`` and at ``2 Pi``, for the study file ``cases/transfer.toml``. ``compare`` reads
+both studies' finished runs and prints, per metric, the transfer droplet's error beside the
+study's error read at the same ``Pi`` (linear in log Pi between the study's samples), writes
+them to ``transfer.json`` and plots ``|error|`` against ``Pi`` (``error_vs_Pi.png``).
 """
 
 from __future__ import annotations
@@ -62,9 +62,14 @@ def moduli(args: argparse.Namespace) -> int:
         pi = (v.get("elastic_numbers") or {}).get(_PI)
         where = f"E = {v['E_limit_Pa']:,.0f} Pa, Pi = {pi:.4g}" if pi else v["status"]
         print(f"  {args.variant}, {metric}: {where}")
-    found = binding_limit(limits)
+    if args.metric:  # one metric's own limit instead of the stiffest
+        v = limits.get(args.metric, {})
+        found = (args.metric, v["elastic_numbers"][_PI]) if v.get("status") == "crossing" else None
+    else:
+        found = binding_limit(limits)
     if found is None:
-        print(f"{args.variant}: no metric crosses 10 %: nothing to transfer", file=sys.stderr)
+        what = args.metric or "no metric"
+        print(f"{args.variant}: {what} crosses 10 %: nothing to transfer", file=sys.stderr)
         return 2
     metric, pi = found
     d = load_case(args.case).droplet
@@ -147,6 +152,7 @@ def main(argv: list[str] | None = None) -> int:
     m.add_argument("critical", help="the study's critical.json")
     m.add_argument("--case", default=str(REPO / "cases/transfer-U3.toml"))
     m.add_argument("--variant", default="ancm-rw")
+    m.add_argument("--metric", help="this metric's limit (default: the stiffest metric limit)")
     c = sub.add_parser("compare", help="the transfer droplet's errors against the study's")
     c.add_argument("--study", default=str(REPO / "cases/study.toml"))
     c.add_argument("--study-out", default="results/parametric-packed")

@@ -197,6 +197,9 @@ def test_the_transfer_moduli_come_from_the_stiffest_limit(tmp_path, capsys):
     assert tc.main(["moduli", str(path)]) == 0  # (each rank its own file and output)
     # Pi = 3262.184 / 30000; the U0 = 3 m/s droplet: E = 30000 x 2.25 and half of it
     assert "E = [67500, 33750]" in capsys.readouterr().out
+    assert tc.main(["moduli", str(path), "--metric", "peak_force"]) == 0  # its own limit
+    assert "E = [33750, 16875]" in capsys.readouterr().out
+    assert tc.main(["moduli", str(path), "--metric", "max_depression_r1mm"]) == 2  # no crossing
     limits.pop("peak_force"), limits.pop("l2_history_r1mm")
     path.write_text(json.dumps({"ancm-rw": {"error_limits": limits}}))
     assert tc.main(["moduli", str(path)]) == 2  # no metric crosses: nothing to transfer
