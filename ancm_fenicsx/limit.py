@@ -203,13 +203,17 @@ class ErrorLimit:
         metric: the metric's name.
         tol: the tolerance on the relative error (0.10 = 10 %).
         status: ``"crossing"`` (within ``tol`` at the stiffest modulus, beyond it at a softer
-            one), ``"within at every modulus"`` or ``"beyond at every modulus"``.
+            one), ``"within at every modulus"``, ``"beyond at every modulus"`` or ``"beyond
+            at the stiffest modulus"`` (no limit from the stiff side, but within ``tol`` at
+            the softer samples of ``within_again_Pa``: a metric that vanishes in the rigid
+            limit, whose relative error is large there).
         E_limit_Pa: for a crossing, the modulus where ``|error|``, linear in log E between the
             last sample within ``tol`` and the first beyond it, equals ``tol``; else None.
         bracket_Pa: those two samples (low, high), or None.
         E_Pa, errors: the samples (signed errors), stiffest first.
-        within_again_Pa: samples softer than the limit where the error is back within ``tol``
-            (a non-monotonic error; the limit is still the first exceedance).
+        within_again_Pa: samples softer than the limit (or, for ``"beyond at the stiffest
+            modulus"``, than the stiffest sample) where the error is within ``tol`` (a
+            non-monotonic error; the limit is still the first exceedance).
     """
 
     metric: str
@@ -233,6 +237,12 @@ class ErrorLimit:
                     if self.within_again_Pa
                     else ""
                 )
+            )
+        if self.status == "beyond at the stiffest modulus":
+            within = ", ".join(f"{v:,.0f}" for v in self.within_again_Pa)
+            return (
+                f"{self.metric}: no limit, error beyond {self.tol:.0%} at the stiffest modulus "
+                f"sampled ({hi:,.0f} Pa) but within it at {within} Pa"
             )
         return f"{self.metric}: no crossing, {self.status} sampled ({lo:,.0f} to {hi:,.0f} Pa)"
 
@@ -270,9 +280,17 @@ def error_limit(
         return ErrorLimit(
             status="within at every modulus", E_limit_Pa=None, bracket_Pa=None, **samples
         )
-    if beyond[0] == 0:
+    if beyond.size == E.size:
         return ErrorLimit(
             status="beyond at every modulus", E_limit_Pa=None, bracket_Pa=None, **samples
+        )
+    if beyond[0] == 0:
+        return ErrorLimit(
+            status="beyond at the stiffest modulus",
+            E_limit_Pa=None,
+            bracket_Pa=None,
+            within_again_Pa=tuple(float(v) for v in E[e <= tol]),
+            **samples,
         )
     i = int(beyond[0])
     x0, x1 = math.log(E[i - 1]), math.log(E[i])

@@ -114,12 +114,20 @@ def test_error_limit_recovers_a_known_modulus(E_lim, sign):
     "errors, status",
     [
         ([0.01, -0.05, 0.099], "within at every modulus"),
-        ([0.2, 0.05, 0.01], "beyond at every modulus"),
+        ([0.2, 0.15, 0.11], "beyond at every modulus"),
     ],
 )
 def test_error_limit_says_when_there_is_no_crossing(errors, status):
     el = error_limit([1e6, 1e5, 1e4], errors, "l2")
     assert el.status == status and el.E_limit_Pa is None and "no crossing" in str(el)
+
+
+def test_an_error_beyond_only_at_the_stiff_end_is_not_called_beyond_everywhere():
+    # an elevation of 0.7 um at 1 MPa, 21 % off there, within 10 % on the soft substrates
+    el = error_limit([1e6, 2e5, 47400.0, 20000.0], [0.21, 0.22, 0.099, 0.004])
+    assert el.status == "beyond at the stiffest modulus" and el.E_limit_Pa is None
+    assert el.within_again_Pa == (47400.0, 20000.0)
+    assert "within it at 47,400, 20,000 Pa" in str(el) and "every" not in str(el)
 
 
 def test_error_limit_is_the_first_exceedance_from_the_stiff_side():
@@ -369,7 +377,8 @@ def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp
     limits = crit["ancm"]["error_limits"]
     assert set(limits) == set(ERROR_METRICS)
     for el in limits.values():
-        statuses = ("crossing", "within at every modulus", "beyond at every modulus", "undefined")
+        statuses = ("crossing", "within at every modulus", "beyond at every modulus")
+        statuses += ("beyond at the stiffest modulus", "undefined")
         assert el["status"] in statuses
         assert (el["E_limit_Pa"] is None) == (el.get("elastic_numbers") is None)
     rows = list(csv.DictReader((out / "table.csv").open()))
