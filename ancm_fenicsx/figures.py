@@ -387,8 +387,9 @@ def write_table(rows: list[dict[str, Any]], out_dir: str | Path) -> tuple[Path, 
         ]
         lines.append("| " + " | ".join(cells) + " |")
     note = (
-        "\nPeak force: ANCM surface force; SPH contact force averaged over 0.1 ms (raw peak "
-        "beside it). Times since first contact. r = 1.0 mm probe: u_z > 0 is a depression; the "
+        "\nPeak force: ANCM and ANCM-GA surface force; ANCM-RW applied (table) force and SPH "
+        "contact force averaged over 0.1 ms (raw peak beside it). Times since first contact. "
+        "r = 1.0 mm probe: u_z > 0 is a depression; the "
         "initial elevation is the largest elevation before the first depression. Errors vs SPH: "
         "(F_peak - F_peak,SPH) / F_peak,SPH and ||u - u_SPH||_2 / ||u_SPH||_2 of the r = 1.0 mm "
         "history since contact. Setting: the FE step, the SPH particle spacing and the "
