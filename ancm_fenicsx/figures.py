@@ -254,7 +254,9 @@ def fig_sections(
 
 def errors_against(r: RunResult, ref: RunResult, radius_m: float = 1.0e-3) -> dict[str, float]:
     """Relative peak-force error and relative L2 error of the ``radius_m`` displacement history
-    of run ``r`` against the reference run (SPH), on the reference's times since contact."""
+    of run ``r`` against the reference run (SPH), on the reference's times since contact; and
+    the same L2 error of the two histories after both are averaged over 0.1 ms
+    (``l2_error_r1_averaged``: the part of the difference slower than the particle scale)."""
     f, _ = r.peak_force()
     f_ref, _ = ref.peak_force()
     h, g = r.history, ref.history
@@ -262,10 +264,17 @@ def errors_against(r: RunResult, ref: RunResult, radius_m: float = 1.0e-3) -> di
     keep = (t_ref >= 0.0) & (t_ref <= h["time"][-1] - r.time_origin_s)
     u_ref = _probe(g, radius_m)[keep]
     u = np.interp(t_ref[keep], h["time"] - r.time_origin_s, _probe(h, radius_m))
-    norm = float(np.sqrt(np.sum(u_ref**2)))
+    t_kept = t_ref[keep]
+    u_avg, u_ref_avg = (moving_average(t_kept, x, FORCE_WINDOW_S) for x in (u, u_ref))
+
+    def rel_l2(a: np.ndarray, b: np.ndarray) -> float:
+        norm = float(np.sqrt(np.sum(b**2)))
+        return float(np.sqrt(np.sum((a - b) ** 2))) / norm if norm else float("nan")
+
     return {
         "peak_force_error": (f - f_ref) / f_ref if f_ref else float("nan"),
-        "l2_error_r1": float(np.sqrt(np.sum((u - u_ref) ** 2))) / norm if norm else float("nan"),
+        "l2_error_r1": rel_l2(u, u_ref),
+        "l2_error_r1_averaged": rel_l2(u_avg, u_ref_avg),
     }
 
 
@@ -460,6 +469,8 @@ ERROR_METRICS = {
     "max_depression_r1mm": "largest depression, r = 1.0 mm",
     "peak_force": "peak force (0.1 ms average)",
     "l2_history_r1mm": "L2 of the u_z(t) history, r = 1.0 mm",
+    # (not one of the issue's metrics: the part of the L2 difference slower than 0.1 ms)
+    "l2_averaged_history_r1mm": "L2 of the 0.1 ms-averaged history, r = 1.0 mm",
 }
 
 
@@ -485,6 +496,7 @@ def error_values(pairs: Sequence[tuple[RunResult, RunResult]]) -> tuple[list[flo
             out[metric].append(rel(va, vs))
         out["peak_force"].append(err["peak_force_error"])
         out["l2_history_r1mm"].append(err["l2_error_r1"])
+        out["l2_averaged_history_r1mm"].append(err["l2_error_r1_averaged"])
     return E, out
 
 

@@ -236,6 +236,29 @@ def test_refinement_bisects_the_elevation_crossing_in_log_e_whatever_the_other_m
     assert _refinement(results) == pytest.approx(math.sqrt(20000.0 * 10000.0))
 
 
+@pytest.mark.parametrize("period_s", [5e-6, 10e-6])
+def test_the_averaged_l2_error_keeps_the_slow_difference_and_drops_the_fast_one(period_s):
+    # u_ref = B sin(pi t / T) over one slow hump; u adds a slow 5 % excess and a fast ripple of
+    # 30 % of B: the raw L2 error sees both, the 0.1 ms-averaged one the 5 % alone (the average
+    # of a ripple whose period divides the window is zero but at the record's ends)
+    from types import SimpleNamespace
+
+    from ancm_fenicsx.figures import errors_against
+
+    t = np.linspace(0.0, 2e-3, 20001)
+    slow = 80e-6 * np.sin(np.pi * t / 2e-3)
+    ripple = 0.3 * 80e-6 * np.sin(2 * np.pi * t / period_s)
+
+    def run(u):
+        h = {"time": t, "probes/radius": np.array([1e-3]), "probes/uz": u[:, None]}
+        return SimpleNamespace(history=h, time_origin_s=0.0, peak_force=lambda: (1.0, 0.0))
+
+    err = errors_against(run(1.05 * slow + ripple), run(slow))
+    raw = np.linalg.norm(0.05 * slow + ripple) / np.linalg.norm(slow)
+    assert err["l2_error_r1"] == pytest.approx(raw, rel=1e-9) and raw > 0.2
+    assert err["l2_error_r1_averaged"] == pytest.approx(0.05, abs=0.003)
+
+
 def test_probe_metrics_of_a_closed_form_history():
     # u = -A sin(pi t / T1) for t < T1 (elevation), then +B sin(pi (t - T1) / T2) (depression)
     t = np.linspace(0.0, 3e-3, 30001)
