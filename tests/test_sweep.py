@@ -342,6 +342,21 @@ def test_the_paper_study_file_plans_its_twenty_eight_runs():
     assert by["case4-ancm-ga"].geometry_aware.follower
 
 
+def test_the_transfer_study_runs_the_second_droplet_at_one_elastic_number_and_twice_it():
+    # ANCM-RW and SPH on the U0 = 3 m/s droplet with the study's step rule and probes; the two
+    # moduli at rho U0^2 / E = 0.3188 (the study's peak-force limit) and 2 x 0.3188
+    specs = Study.from_file(REPO / "cases/transfer.toml").plan()
+    assert sorted(s.model for s in specs) == ["ancm-rw", "ancm-rw", "sph", "sph"]
+    pis = set()
+    for s in specs:
+        c = s.case
+        assert c.droplet.speed_m_s == 3.0 and c.run.max_dt_s == 0.5e-6 and c.run.dt_s is None
+        assert c.run.probe_azimuths == 64 and c.run.quarter == (s.model == "ancm-rw")
+        pis.add(elastic_numbers(c.substrate.youngs_modulus_Pa, 815.546, 3.0, 0.499)["rho_U0^2/E"])
+    lo, hi = sorted(pis)
+    assert lo == pytest.approx(0.3188, rel=1e-4) and hi == pytest.approx(2 * lo, rel=1e-5)
+
+
 def test_a_case_of_its_own_axes_and_an_unknown_one():
     c5 = str(REPO / "cases/case5.toml")
     study = Study(cases=(CASE1, c5), models=("ancm",), vary={"nu": (0.45, 0.49)})
