@@ -30,6 +30,7 @@ from ancm_fenicsx.config import load_case
 from ancm_fenicsx.figures import ERROR_METRICS, error_values
 from ancm_fenicsx.limit import (
     ERROR_TOLERANCE,
+    elastic_numbers,
     error_at_elastic_number,
     modulus_at_elastic_number,
 )
@@ -97,9 +98,9 @@ def _curve(study_file, out, variant) -> tuple[list[float], dict[str, list[float]
     if not pairs:
         raise SystemExit(f"{out}: no finished {variant} and SPH pair of {study_file}")
     E, errors = error_values(pairs)
-    case = pairs[0][0].spec.case
-    q = case.droplet.density_kg_m3 * case.droplet.speed_m_s**2
-    return [q / e for e in E], errors
+    d, nu = pairs[0][0].spec.case.droplet, pairs[0][0].spec.case.substrate.poisson_ratio
+    pis = [elastic_numbers(e, d.density_kg_m3, d.speed_m_s, nu)[_PI] for e in E]
+    return pis, errors
 
 
 def compare(args: argparse.Namespace) -> int:
