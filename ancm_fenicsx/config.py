@@ -77,6 +77,7 @@ _LoadModel = Literal["analytical", "table", "rigid-wall-table"]
 _Arrival = Literal["wetted-mean", "local", "none"]
 _Operator = Literal["structured", "assembled"]
 _Distribution = Literal["packed", "lattice"]
+_Substepping = Literal["straddling", "aligned"]  # sph.coupling.SUBSTEPPING
 _Geometry = Literal["3d", "axisymmetric"]
 _AxisymmetricRadius = Literal["equal-area", "inscribed"]
 _BOUNDARIES: tuple[str, ...] = get_args(_Boundary)
@@ -85,6 +86,7 @@ _ARRIVALS: tuple[str, ...] = get_args(_Arrival)
 #: ``[run] operator`` values (see :mod:`ancm_fenicsx.operator`), the default first.
 OPERATORS: tuple[str, ...] = get_args(_Operator)
 _DISTRIBUTIONS: tuple[str, ...] = get_args(_Distribution)
+_SUBSTEPPINGS: tuple[str, ...] = get_args(_Substepping)
 #: ``[substrate] geometry`` values (see :mod:`ancm_fenicsx.geometries`), the default first.
 GEOMETRIES: tuple[str, ...] = get_args(_Geometry)
 _AXI_RADII: tuple[str, ...] = get_args(_AxisymmetricRadius)
@@ -321,6 +323,12 @@ class SPHOptions(_Section):
     )
     contact_damping_ratio: float = _key(
         float, 0.5, "damping ratio zeta of the particle-face penalty contact (0 = a pure spring)"
+    )
+    substepping: _Substepping = _key(
+        str,
+        "straddling",
+        "the droplet's sub-steps in an FE step: 'straddling' (its own step, the last one split "
+        "at the FE step's end) or 'aligned' (the last one shortened to end on it)",
     )
 
 
@@ -714,6 +722,8 @@ def _check_sph(v: _Values, fail: _Fail) -> None:
         fail("sph", "sound_speed_m_s", "must be positive, or 0 for the default from U0")
     if sph["distribution"] not in _DISTRIBUTIONS:
         fail("sph", "distribution", f"must be one of {_DISTRIBUTIONS}")
+    if sph["substepping"] not in _SUBSTEPPINGS:
+        fail("sph", "substepping", f"must be one of {_SUBSTEPPINGS}")
     if sph["contact_damping_ratio"] < 0.0:  # (NaN and inf: refused as floats already)
         fail("sph", "contact_damping_ratio", "must be >= 0 (0 = no dashpot)")
 

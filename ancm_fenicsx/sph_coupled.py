@@ -13,10 +13,14 @@ Coupling per FE step [t_n, t_n+1] (explicit, staggered):
 2. the droplet is sub-cycled over the step at its own stable step (SPH's acoustic step is
    about half the FE step in case 1) against the moving face (:class:`sph.coupling.
    SurfaceCoupling`): penalty contact along the face normal, the equal and opposite force on
-   the face's nodes through the bilinear shape functions;
-3. the nodal impulse over the sub-steps divided by dt is the FE load of step n. The droplet's
-   momentum change and the impulse given to the substrate are then equal and opposite every
-   step, to round-off (reported as ``droplet/momentum_balance``).
+   the face's nodes through the bilinear shape functions. ``[sph] substepping``: with
+   ``"straddling"`` (default) the last sub-step may end after t_n+1 (the face extrapolated
+   along v_{n-1/2}) and its impulse is split at t_n+1, with ``"aligned"`` it is shortened to
+   end on t_n+1;
+3. the nodal impulse over [t_n, t_n+1] divided by dt is the FE load of step n. The droplet's
+   momentum change and the impulse given to the substrate (plus, straddling, the part of the
+   last sub-step still to be delivered) are then equal and opposite every step, to round-off
+   (reported as ``droplet/momentum_balance``).
 
 A :class:`~ancm_fenicsx.loading.Loading` (``MODELS["sph"]``, full model only).
 """
@@ -163,7 +167,7 @@ class SPHCoupler(BaseLoading):
             d.kinematic_viscosity_m2_s,
             sph_parameters(ctx.case),
         )
-        self.coupling = SurfaceCoupling(self.droplet, quads)
+        self.coupling = SurfaceCoupling(self.droplet, quads, substepping=ctx.case.sph.substepping)
         self.p0 = float(self.droplet.momentum_kg_m_s()[2])
         self.ke0 = float(self.droplet.kinetic_energy_J())
         ctx.say(
@@ -222,6 +226,7 @@ class SPHCoupler(BaseLoading):
         self._force_rows[:] = step.mean_nodal_force_N[ids]
         p = float(self.droplet.momentum_kg_m_s()[2])
         self._impulse_z += float(step.nodal_impulse_N_s[:, 2].sum())
+        pending_z = float(step.pending_impulse_N_s[2])  # delivered next step (straddling)
         ke = float(self.droplet.kinetic_energy_J())
         # energy cannot grow: droplet kinetic + substrate (last step) <= 1.25 x the impact's
         e_sub = state.energy_J
@@ -237,7 +242,7 @@ class SPHCoupler(BaseLoading):
             "droplet/momentum_z": p,
             "droplet/kinetic_energy": ke,
             "droplet/max_penetration": float(step.max_penetration_m),
-            "droplet/momentum_balance": (self.p0 - p) - self._impulse_z,
+            "droplet/momentum_balance": (self.p0 - p) - (self._impulse_z + pending_z),
             "droplet/substeps": float(step.n_substeps),
         }
 

@@ -2,7 +2,7 @@
 
     mpirun -n 2 .venv/bin/python benchmarks/bench_sph.py [--dx 12,18,24] [--t-end 3e-3]
         [--models rigid,coupled] [--coupled-mesh paper|coarse] [--distribution lattice|packed]
-        [--baseline-tree PATH]
+        [--baseline-tree PATH] [--substepping straddling,aligned] [--out DIR]
 
 For each resolution dx = R0/n it prints, as soon as it is measured, particles, SPH steps, wall
 time, the cost in core-microseconds per particle per SPH step (wall time x cores / (particles x
@@ -11,9 +11,11 @@ the number of list builds, the raw peak contact force and its time, the 0.1 ms-a
 and its time (times since first contact), and the impulse against the momentum the droplet
 lost. The rigid wall runs on rank 0 (numba threads over every core); the coupled case runs the
 full model of the paper's mesh (``paper``) or a 8 x 8 x 3 mm block with 250 um elements
-(``coarse``). ``--baseline-tree`` runs the rigid-wall rows a second time, in the same run, with
-the package of another checkout (e.g. ``git worktree add /tmp/before <commit>``), one process
-after the other, so a speed-up is measured against its baseline on the same machine state.
+(``coarse``), once per ``--substepping`` rule (``[sph] substepping``), so the two rules are
+timed in the same run. ``--baseline-tree`` runs the rigid-wall rows a second time, in the same
+run, with the package of another checkout (e.g. ``git worktree add /tmp/before <commit>``), one
+process after the other, so a speed-up is measured against its baseline on the same machine
+state.
 """
 
 from __future__ import annotations
@@ -110,19 +112,24 @@ def rigid_baseline(tree: str, case_path: str, n: int, t_end: float) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def coupled(case_path, n: int, t_end: float, mesh: str, distribution: str, comm) -> dict:
+def coupled(
+    case_path, n: int, t_end: float, mesh: str, distribution: str, rule: str, out_dir, comm
+) -> dict:
     overrides = [f"sph.dx_m={1.5e-3 / n!r}", f"sph.distribution='{distribution}'"]
-    overrides += COARSE if mesh == "coarse" else []
+    overrides += [f"sph.substepping='{rule}'"] + (COARSE if mesh == "coarse" else [])
     case = load_case(case_path, overrides + ["run.output_times_s=[]", f"run.end_time_s={t_end!r}"])
     case = case.with_overrides({"sph.dx_m": case.droplet.radius_m / n})
-    out = tempfile.mkdtemp(prefix="bench-sph-") if comm.rank == 0 else None
-    out = comm.bcast(out, root=0)
+    if out_dir:  # kept, for benchmarks/compare_force.py
+        out = str(Path(out_dir) / f"coupled-{distribution}-{rule}-R0_{n}")
+    else:
+        out = tempfile.mkdtemp(prefix="bench-sph-") if comm.rank == 0 else None
+        out = comm.bcast(out, root=0)
     t0 = time.perf_counter()
     s = run(case, "sph", out, comm, verbose=False)
     wall = time.perf_counter() - t0
     return dict(
         origin=s["time_origin_s"],
-        model=f"coupled {distribution} ({mesh})",
+        model=f"coupled {distribution} {rule}",
         n=n,
         particles=s["sph_particles"],
         steps=s["sph_substeps"],
@@ -162,7 +169,14 @@ def main() -> int:
     parser.add_argument("--coupled-mesh", default="paper", choices=("paper", "coarse"))
     parser.add_argument("--distribution", default="lattice", choices=("lattice", "packed"))
     parser.add_argument("--baseline-tree", default=None, help="checkout to time rigid rows with")
-    parser.add_argument("--out", default=None, help="folder for the rigid rows' force histories")
+    parser.add_argument(
+        "--substepping",
+        default="straddling",
+        help="the coupled rows' [sph] substepping rules, e.g. straddling,aligned (one row each)",
+    )
+    parser.add_argument(
+        "--out", default=None, help="folder for the rigid rows' force histories and coupled runs"
+    )
     args = parser.parse_args()
     comm = MPI.COMM_WORLD
     case = load_case(args.case)
@@ -174,7 +188,7 @@ def main() -> int:
         f"3.36 rho U0^2 R0^2 = {f_emp:.4f} N"
     )
     say(
-        f"{'model':26s} {'dx':>6s} {'particles':>9s} {'steps':>6s} {'wall s':>7s} "
+        f"{'model':30s} {'dx':>6s} {'particles':>9s} {'steps':>6s} {'wall s':>7s} "
         f"{'core-us/p-step':>14s} {'list':>5s} {'builds':>6s} "
         f"{'raw peak N':>10s} {'at ms':>6s} {'0.1ms-avg N':>11s} {'at ms':>6s} "
         f"{'impulse/lost':>12s}",
@@ -186,7 +200,7 @@ def main() -> int:
             save_history(Path(args.out), r)
         cost = r["wall_s"] * r["cores"] / (r["particles"] * r["steps"]) * 1e6
         say(
-            f"{r['model']:26s} R0/{r['n']:<3d} {r['particles']:9,d} {r['steps']:6d} "
+            f"{r['model']:30s} R0/{r['n']:<3d} {r['particles']:9,d} {r['steps']:6d} "
             f"{r['wall_s']:7.0f} {cost:14.2f} {r['lists']:5.1f} {r['builds']:6d} "
             f"{r['peak_N']:10.4f} {(r['peak_t'] - r['origin']) * 1e3:6.3f} "
             f"{r['avg_N']:11.4f} {(r['avg_t'] - r['origin']) * 1e3:6.3f} "
@@ -203,8 +217,19 @@ def main() -> int:
                 show(comm.bcast(base, root=0))
             row = rigid(case, n, args.t_end, args.distribution) if comm.rank == 0 else None
             show(comm.bcast(row, root=0))
-        if "coupled" in args.models:
-            show(coupled(args.case, n, args.t_end, args.coupled_mesh, args.distribution, comm))
+        for rule in args.substepping.split(",") if "coupled" in args.models else ():
+            show(
+                coupled(
+                    args.case,
+                    n,
+                    args.t_end,
+                    args.coupled_mesh,
+                    args.distribution,
+                    rule,
+                    args.out,
+                    comm,
+                )
+            )
     if comm.rank == 0:
         print("paper (ABAQUS SPH, 16 cores): 1,540 min for the coupled case 1")
     return 0

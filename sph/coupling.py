@@ -1,17 +1,30 @@
 r"""Sub-cycling the SPH droplet inside one step of a (slower) structural solver.
 
-The FE substrate takes steps of ``Dt`` (e.g. 10 us) much longer than the SPH step (~0.5 us).
+The FE substrate takes steps of ``Dt`` (e.g. 1 us) longer than the SPH step (~0.45 us).
 :class:`SurfaceCoupling` advances the droplet over one ``Dt`` in SPH sub-steps against the
 face moving linearly from ``X0`` to ``X1`` (node velocity ``(X1 - X0) / Dt`` unless given), and
-returns the impulse the face received, with the same trapezoidal weights as the
-kick-drift-kick integrator applies to the particles:
+returns the impulse the face received over ``[t0, t0 + Dt]``. Each sub-step ``k`` of length
+``dt_k`` gives the face the trapezoidal impulse of the kick-drift-kick integrator,
 
-.. math:: \mathbf{J}_a = \sum_k \tfrac{\Delta t_k}{2}
-          (\mathbf{f}_a^{k-1} + \mathbf{f}_a^{k}),
+.. math:: \mathbf{J}_a^k = \tfrac{\Delta t_k}{2} (\mathbf{f}_a^{k-1} + \mathbf{f}_a^{k}),
 
-where ``f^{k-1}`` of the first sub-step is the last force of the previous call. The droplet's
-momentum change over the call then equals ``-sum_a J_a`` (plus gravity) to round-off, so
-handing ``J / Dt`` to the FE side as the nodal load conserves momentum across the coupling.
+where ``f^{k-1}`` of the first sub-step is the last force of the previous call. Two rules
+(``substepping``) place the sub-steps:
+
+* ``"aligned"``: the last sub-step of a call is shortened to end on ``t0 + Dt``. With the
+  droplet's step just under half the FE step (case 1: 0.46 against 0.996 us) that is three
+  sub-steps a call, the last a short one.
+* ``"straddling"``: every sub-step has the droplet's own stable length (at most ``Dt``), so the
+  last one of a call may end after ``t0 + Dt``; the face is extrapolated along its velocity
+  over that part, and the sub-step's impulse is split at ``t0 + Dt`` by integrating the
+  linear force history ``f(t)`` of the sub-step (the trapezoid's own interpolant) over each
+  side: the part after ``t0 + Dt`` is delivered by the next call. About ``Dt / dt`` sub-steps
+  a call instead of ``ceil(Dt / dt)``.
+
+Either way the impulses handed to the FE side, plus the part of the last sub-step still to be
+delivered (:attr:`CouplingStep.pending_impulse_N_s`), equal the droplet's momentum change
+(plus gravity) to round-off, so handing ``J / Dt`` to the FE side as the nodal load
+conserves momentum across the coupling.
 """
 
 from __future__ import annotations
@@ -26,7 +39,10 @@ import numpy.typing as npt
 from .contact import ContactLaw, ContactResult, QuadBins, build_quad_bins, compute_contact
 from .solver import DropletSolver
 
-__all__ = ["CouplingStep", "SurfaceCoupling"]
+__all__ = ["SUBSTEPPING", "CouplingStep", "SurfaceCoupling"]
+
+#: the sub-step rules of :class:`SurfaceCoupling` (module docstring)
+SUBSTEPPING = ("aligned", "straddling")
 
 
 @dataclass
@@ -40,6 +56,8 @@ class CouplingStep:
         n_substeps: Number of SPH steps taken.
         max_penetration_m: Deepest penetration below the face seen during the call (m).
         last: The contact result at the end of the call.
+        pending_impulse_N_s: The total (over the nodes) impulse of the last sub-step after
+            ``t0 + Dt``, which the next call delivers (N s), shape (3,); zero when aligned.
     """
 
     nodal_impulse_N_s: npt.NDArray[np.float64]
@@ -47,6 +65,7 @@ class CouplingStep:
     n_substeps: int
     max_penetration_m: float
     last: ContactResult
+    pending_impulse_N_s: npt.NDArray[np.float64]
 
 
 class SurfaceCoupling:
@@ -56,6 +75,7 @@ class SurfaceCoupling:
         solver: The droplet.
         quads: Face connectivity (n_quads, 4), counter-clockwise seen from the droplet.
         law: Contact law (default ``solver.contact_law``).
+        substepping: ``"aligned"`` or ``"straddling"`` (module docstring).
     """
 
     def __init__(
@@ -63,6 +83,7 @@ class SurfaceCoupling:
         solver: DropletSolver,
         quads: npt.NDArray[np.int64],
         law: ContactLaw | None = None,
+        substepping: str = "aligned",
     ) -> None:
         """Create the coupling.
 
@@ -70,17 +91,33 @@ class SurfaceCoupling:
             solver: The droplet solver (its state is advanced in place).
             quads: Face connectivity (n_quads, 4).
             law: Contact law; default ``solver.contact_law``.
+            substepping: One of :data:`SUBSTEPPING`.
+
+        Raises:
+            ValueError: For another ``substepping``.
         """
+        if substepping not in SUBSTEPPING:
+            raise ValueError(f"substepping must be one of {SUBSTEPPING}, not {substepping!r}")
         self.solver = solver
         self.quads = np.ascontiguousarray(quads, dtype=np.int64)
         self.law = law if law is not None else solver.contact_law
+        self.substepping = substepping
         self._last_nodal: npt.NDArray[np.float64] | None = None
+        # straddling: the last sub-step's start (time, nodal force) and the structural clock
+        self._start_nodal: npt.NDArray[np.float64] | None = None
+        self._start_time_s = 0.0
+        self._clock_s: float | None = None
 
     def checkpoint_state(self) -> dict[str, npt.NDArray[np.float64]]:
-        """The droplet's state and the last sub-step's nodal contact force."""
+        """The droplet's state, the last sub-step's nodal contact force and, straddling, the
+        last sub-step's start and the structural clock."""
         state = {f"droplet/{k}": v for k, v in self.solver.checkpoint_state().items()}
         if self._last_nodal is not None:
             state["last_nodal_force_N"] = self._last_nodal.copy()
+        if self._start_nodal is not None and self._clock_s is not None:
+            state["substep_start_force_N"] = self._start_nodal.copy()
+            state["substep_start_time_s"] = np.array([self._start_time_s])
+            state["clock_s"] = np.array([self._clock_s])
         return state
 
     def restore_state(self, saved: Mapping[str, npt.NDArray[Any]]) -> None:
@@ -89,6 +126,13 @@ class SurfaceCoupling:
         self.solver.restore_state(mine)
         last = saved.get("last_nodal_force_N")
         self._last_nodal = None if last is None else np.array(last, dtype=np.float64)
+        start = saved.get("substep_start_force_N")
+        self._start_nodal = None if start is None else np.array(start, dtype=np.float64)
+        if start is not None:
+            self._start_time_s = float(saved["substep_start_time_s"][0])
+            self._clock_s = float(saved["clock_s"][0])
+        else:
+            self._clock_s = None
 
     def _contact(
         self, X: npt.NDArray[np.float64], V: npt.NDArray[np.float64], bins: QuadBins | None = None
@@ -96,15 +140,40 @@ class SurfaceCoupling:
         s = self.solver
         return compute_contact(s.x_m, s.v_m_s, X, V, self.quads, self.law, bins)
 
-    def _bins_for_step(self, X0: npt.NDArray[np.float64], X1: npt.NDArray[np.float64]) -> QuadBins:
+    def _bins_for_step(
+        self, X0: npt.NDArray[np.float64], X1: npt.NDArray[np.float64], reach: float = 1.0
+    ) -> QuadBins:
         """Quad bins valid for the whole step: the boxes at ``X0``, dilated by the contact
-        margin plus the largest nodal motion ``|X1 - X0|``, hold the boxes of every
-        interpolated face, so the bins are built once per structural step, not per sub-step
-        (the nearest quad of a particle is the same)."""
+        margin plus ``reach`` times the largest nodal motion ``|X1 - X0|``, hold the boxes of
+        every interpolated face (``reach = 2`` also those extrapolated by up to one more
+        step), so the bins are built once per structural step, not per sub-step (the nearest
+        quad of a particle is the same)."""
         d = X1 - X0
         motion = float(np.sqrt((d * d).sum(axis=1)).max()) if d.size else 0.0
         margin = max(self.law.distance_m, self.law.search_depth_m)
-        return build_quad_bins(X0, self.quads, margin + motion)
+        return build_quad_bins(X0, self.quads, margin + reach * motion)
+
+    def _add_part(
+        self, impulse: npt.NDArray[np.float64], a_s: float, b_s: float, end_s: float
+    ) -> None:
+        """Add the integral over ``[a_s, b_s]`` of the last sub-step's linear nodal force
+        (from ``_start_nodal`` at ``_start_time_s`` to ``_last_nodal`` at ``end_s``)."""
+        if b_s <= a_s:
+            return
+        h = end_s - self._start_time_s
+        mid = 0.5 * (a_s + b_s - 2.0 * self._start_time_s) / h  # f's weight at the midpoint
+        impulse += ((b_s - a_s) * (1.0 - mid)) * self._start_nodal
+        impulse += ((b_s - a_s) * mid) * self._last_nodal
+
+    def _pending(self, t1: float) -> npt.NDArray[np.float64]:
+        """The node-summed impulse of the last sub-step after ``t1`` (straddling)."""
+        s = self.solver
+        if self._start_nodal is None or s.time_s <= t1:
+            return np.zeros(3)
+        h = s.time_s - self._start_time_s
+        mid = 0.5 * (t1 + s.time_s - 2.0 * self._start_time_s) / h
+        fa, fb = self._start_nodal.sum(axis=0), self._last_nodal.sum(axis=0)
+        return (s.time_s - t1) * ((1.0 - mid) * fa + mid * fb)
 
     def advance(
         self,
@@ -113,7 +182,9 @@ class SurfaceCoupling:
         surface_x1_m: npt.NDArray[np.float64],
         surface_v_m_s: npt.NDArray[np.float64] | None = None,
     ) -> CouplingStep:
-        """Advance the droplet by ``dt_s`` while the face moves from ``X0`` to ``X1``.
+        """Advance the droplet over the structural step ``[t0, t0 + dt_s]`` while the face
+        moves from ``X0`` to ``X1`` (``t0``: the end of the previous call, else the droplet's
+        time).
 
         Args:
             dt_s: Structural step ``Dt`` (s).
@@ -125,34 +196,46 @@ class SurfaceCoupling:
             The :class:`CouplingStep`.
         """
         s = self.solver
+        straddle = self.substepping == "straddling"
         X0 = np.ascontiguousarray(surface_x0_m, dtype=np.float64)
         X1 = np.ascontiguousarray(surface_x1_m, dtype=np.float64)
         V = (X1 - X0) / dt_s if surface_v_m_s is None else np.asarray(surface_v_m_s, float)
-        t0 = s.time_s
+        t0 = s.time_s if self._clock_s is None else self._clock_s
         t1 = t0 + dt_s
-        bins = self._bins_for_step(X0, X1)
+        bins = self._bins_for_step(X0, X1, 2.0 if straddle else 1.0)
         if self._last_nodal is None:
             res = self._contact(X0, V, bins)
             s.compute_rates(res.particle_force_N)
             self._last_nodal = res.nodal_force_N
         impulse = np.zeros_like(X0)
+        if straddle and self._start_nodal is not None:  # the last sub-step's part after t0
+            self._add_part(impulse, t0, min(t1, s.time_s), s.time_s)
         Xw = np.empty_like(X0)
         n_sub = 0
         pen = 0.0
         res = None
         while s.time_s < t1 - 1e-12 * dt_s:
-            dt = min(s.compute_dt(), t1 - s.time_s)
+            t_start = s.time_s
+            dt = min(s.compute_dt(), dt_s if straddle else t1 - t_start)
             s.kick_drift(dt)
-            w = min(max((s.time_s - t0) / dt_s, 0.0), 1.0)
+            w = max((s.time_s - t0) / dt_s, 0.0)
+            w = w if straddle else min(w, 1.0)  # straddling: beyond 1 the face is extrapolated
             np.multiply(X0, 1.0 - w, out=Xw)
             Xw += w * X1
             res = self._contact(Xw, V, bins)
             s.compute_rates(res.particle_force_N)
             s.kick(dt)
-            impulse += 0.5 * dt * (self._last_nodal + res.nodal_force_N)
-            self._last_nodal = res.nodal_force_N
+            if straddle:
+                self._start_nodal, self._start_time_s = self._last_nodal, t_start
+                self._last_nodal = res.nodal_force_N
+                self._add_part(impulse, t_start, min(t1, s.time_s), s.time_s)
+            else:
+                impulse += 0.5 * dt * (self._last_nodal + res.nodal_force_N)
+                self._last_nodal = res.nodal_force_N
             pen = max(pen, res.max_penetration_m)
             n_sub += 1
+        if straddle:
+            self._clock_s = t1
         if res is None:
             res = self._contact(X1, V, bins)
-        return CouplingStep(impulse, impulse / dt_s, n_sub, pen, res)
+        return CouplingStep(impulse, impulse / dt_s, n_sub, pen, res, self._pending(t1))

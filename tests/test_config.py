@@ -155,6 +155,7 @@ BAD = [
     ("sph.sound_speed_m_s=-1", r"\[sph\] sound_speed_m_s = -1.0: must be positive, or 0"),
     ("sph.contact_damping_ratio=-0.1", r"contact_damping_ratio = -0.1: must be >= 0"),
     ("sph.contact_damping_ratio=inf", r"contact_damping_ratio = inf: must be finite"),
+    ("sph.substepping=adaptive", r"\[sph\] substepping = 'adaptive': must be one of"),
     ("geometry_aware.arrival=early", r"\[geometry_aware\] arrival = 'early': must be one of"),
     ("geometry_aware.follower=1", r"\[geometry_aware\] follower = 1: expected true or false"),
     ("droplet.impact_angle_deg=45", r"only normal impact"),
@@ -315,6 +316,14 @@ def test_the_default_contact_damping_is_the_sph_solvers(case1):
     from sph.solver import SPHParameters
 
     assert case1.sph.contact_damping_ratio == SPHParameters().contact_damping_ratio == 0.5
+
+
+def test_the_substepping_rules_are_the_couplings(case1):
+    from ancm_fenicsx.config import _SUBSTEPPINGS
+    from sph.coupling import SUBSTEPPING
+
+    assert set(_SUBSTEPPINGS) == set(SUBSTEPPING)
+    assert case1.sph.substepping == "straddling"
 
 
 @pytest.mark.parametrize(

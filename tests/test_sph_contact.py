@@ -182,14 +182,15 @@ def test_default_law_and_time_step():
     assert law.stable_time_step_s(m) > 0.25 * 1.3 * dx / c0
 
 
+@pytest.mark.parametrize("substepping", ["aligned", "straddling"])
 @pytest.mark.parametrize("face_speed", [0.0, 0.5])
-def test_subcycled_coupling_conserves_momentum(face_speed):
+def test_subcycled_coupling_conserves_momentum(face_speed, substepping):
     from sph import DropletSolver, SPHParameters, SurfaceCoupling
 
     r0 = 1.5e-3
     s = DropletSolver.from_droplet(r0, 2.0, 815.546, 1e-6, SPHParameters(dx_m=r0 / 6))
     X, quads = flat_quad_grid(3 * r0, 2 * s.dx_m)
-    coupling = SurfaceCoupling(s, quads)
+    coupling = SurfaceCoupling(s, quads, substepping=substepping)
     p0 = s.momentum_kg_m_s()
     big_dt = 1e-5  # a structural step of 10 us, ~ 6 SPH sub-steps here
     total = np.zeros(3)
@@ -200,8 +201,50 @@ def test_subcycled_coupling_conserves_momentum(face_speed):
         assert out.n_substeps >= 2
         total += out.nodal_impulse_N_s.sum(axis=0)
         X0 = X1
-    assert s.time_s == pytest.approx(25 * big_dt, rel=1e-12)
+    if substepping == "aligned":
+        assert s.time_s == pytest.approx(25 * big_dt, rel=1e-12)
+        assert not out.pending_impulse_N_s.any()
+    else:  # the droplet ends within its last step after the structural clock
+        assert 25 * big_dt <= s.time_s < 25 * big_dt + s.compute_dt() * 1.01
     assert total[2] > 0.1 * p0[2]  # the droplet really hit the face
-    # Momentum lost by the droplet = impulse received by the face nodes, to round-off
-    # (relative 1e-11: a few thousand sub-step sums of ~1e-3 relative-size terms).
-    assert np.allclose(p0 - s.momentum_kg_m_s(), total, rtol=1e-11, atol=1e-11 * p0[2])
+    # Momentum lost by the droplet = impulse received by the face nodes (straddling: plus the
+    # part of the last sub-step still to come), to round-off (relative 1e-11: a few thousand
+    # sub-step sums of ~1e-3 relative-size terms).
+    lost = p0 - s.momentum_kg_m_s()
+    received = total + out.pending_impulse_N_s
+    assert np.allclose(lost, received, rtol=1e-11, atol=1e-11 * p0[2])
+
+
+def test_straddling_substeps_split_each_impulse_at_the_step_end():
+    """A step of 2.1 droplet steps takes 3 aligned sub-steps and about 2.1 straddling;
+    the impulse a straddling sub-step gives the face is split at the step's end so that the
+    two calls receive the integral of its linear force over their own parts."""
+    from sph import DropletSolver, SPHParameters, SurfaceCoupling
+
+    r0 = 1.5e-3
+    runs = {}
+    for rule in ("aligned", "straddling"):
+        s = DropletSolver.from_droplet(r0, 2.0, 815.546, 1e-6, SPHParameters(dx_m=r0 / 6))
+        X, quads = flat_quad_grid(3 * r0, 2 * s.dx_m)
+        coupling = SurfaceCoupling(s, quads, substepping=rule)
+        big_dt = 2.1 * s.compute_dt()
+        subs, force = [], []
+        for _ in range(120):
+            out = coupling.advance(big_dt, X, X)
+            subs.append(out.n_substeps)
+            force.append(out.mean_nodal_force_N[:, 2].sum())
+        runs[rule] = np.array(subs), np.array(force)
+    assert set(runs["aligned"][0]) == {3}
+    assert runs["straddling"][0].mean() == pytest.approx(2.1, abs=0.1)
+    # The same impact at two sub-step placements: they differ by the time discretisation only.
+    # Per FE step the load is the particles' individual impacts (at R0/6 it differs by up to
+    # 17 % of the peak: a particle hits one sub-step earlier or later); the momentum handed
+    # over so far agrees within 2 % (1.0 % measured), the load averaged over 10 steps within 5 %
+    # (2.1 % measured).
+    fa, fs = runs["aligned"][1], runs["straddling"][1]
+    ca, cs = np.cumsum(fa), np.cumsum(fs)
+    assert ca[-1] > 0
+    assert np.abs(cs - ca).max() <= 0.02 * ca[-1]
+    ten = np.ones(10) / 10
+    smooth_a, smooth_s = np.convolve(fa, ten, "valid"), np.convolve(fs, ten, "valid")
+    assert np.abs(smooth_s - smooth_a).max() <= 0.05 * fa.max()
