@@ -33,6 +33,7 @@ PINNED = {
     "sph": [
         "sph.dx_m=1.875e-4",
         "sph.distribution=lattice",  # recorded with the lattice, the default of its day
+        "sph.substepping=aligned",  # and with the sub-steps ending on the FE step, as then
         "substrate.length_m=8e-3",
         "substrate.width_m=8e-3",
         "substrate.height_m=3e-3",
