@@ -119,7 +119,7 @@ def coupled(
     overrides += [f"sph.substepping='{rule}'"] + (COARSE if mesh == "coarse" else [])
     case = load_case(case_path, overrides + ["run.output_times_s=[]", f"run.end_time_s={t_end!r}"])
     case = case.with_overrides({"sph.dx_m": case.droplet.radius_m / n})
-    if out_dir:  # kept, for benchmarks/compare_force.py
+    if out_dir:  # kept, so that the rules' histories can be compared
         out = str(Path(out_dir) / f"coupled-{distribution}-{rule}-R0_{n}")
     else:
         out = tempfile.mkdtemp(prefix="bench-sph-") if comm.rank == 0 else None
@@ -129,7 +129,7 @@ def coupled(
     wall = time.perf_counter() - t0
     return dict(
         origin=s["time_origin_s"],
-        model=f"coupled {distribution} {rule}",
+        model=f"coupled {distribution} {rule} ({mesh})",
         n=n,
         particles=s["sph_particles"],
         steps=s["sph_substeps"],
@@ -188,7 +188,7 @@ def main() -> int:
         f"3.36 rho U0^2 R0^2 = {f_emp:.4f} N"
     )
     say(
-        f"{'model':30s} {'dx':>6s} {'particles':>9s} {'steps':>6s} {'wall s':>7s} "
+        f"{'model':34s} {'dx':>6s} {'particles':>9s} {'steps':>6s} {'wall s':>7s} "
         f"{'core-us/p-step':>14s} {'list':>5s} {'builds':>6s} "
         f"{'raw peak N':>10s} {'at ms':>6s} {'0.1ms-avg N':>11s} {'at ms':>6s} "
         f"{'impulse/lost':>12s}",
@@ -200,7 +200,7 @@ def main() -> int:
             save_history(Path(args.out), r)
         cost = r["wall_s"] * r["cores"] / (r["particles"] * r["steps"]) * 1e6
         say(
-            f"{r['model']:30s} R0/{r['n']:<3d} {r['particles']:9,d} {r['steps']:6d} "
+            f"{r['model']:34s} R0/{r['n']:<3d} {r['particles']:9,d} {r['steps']:6d} "
             f"{r['wall_s']:7.0f} {cost:14.2f} {r['lists']:5.1f} {r['builds']:6d} "
             f"{r['peak_N']:10.4f} {(r['peak_t'] - r['origin']) * 1e3:6.3f} "
             f"{r['avg_N']:11.4f} {(r['avg_t'] - r['origin']) * 1e3:6.3f} "
