@@ -32,6 +32,7 @@ from ancm_fenicsx.cli import quiet_compiler_logs
 from ancm_fenicsx.config import load_case, parse_override
 from ancm_fenicsx.figures import errors_against
 from ancm_fenicsx.limit import probe_series
+from ancm_fenicsx.plots import pyplot, time_ms
 from ancm_fenicsx.results import peak_force
 from ancm_fenicsx.rigid_wall import make_rigid_wall_table
 from ancm_fenicsx.sweep import plan, sweep
@@ -48,17 +49,11 @@ def _averaged_peak(result) -> float:
 
 def fig_histories(rw, sph, path: Path) -> None:
     """Both runs' u_z histories at r = 0, 0.5 and 1 mm against the time since contact."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
     for ax, radius in zip(axes, (0.0, 0.5e-3, 1.0e-3), strict=True):
         for r, label in ((sph, "coupled SPH"), (rw, "ANCM-RW")):
-            h = r.history
-            t = (h["time"] - r.time_origin_s) * 1e3
-            ax.plot(t, probe_series(h, radius) * 1e6, lw=0.9, label=label)
+            ax.plot(time_ms(r.history), probe_series(r.history, radius) * 1e6, lw=0.9, label=label)
         ax.set_ylabel(f"$u_z$, r = {radius * 1e3:g} mm [um]")
     axes[0].set_title(f"E = {rw.youngs_modulus_Pa:,.0f} Pa (z into the substrate)")
     axes[0].legend()

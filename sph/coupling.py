@@ -153,27 +153,30 @@ class SurfaceCoupling:
         margin = max(self.law.distance_m, self.law.search_depth_m)
         return build_quad_bins(X0, self.quads, margin + reach * motion)
 
+    def _part_weights(self, a_s: float, b_s: float, end_s: float) -> tuple[float, float]:
+        """The weights of the last sub-step's start and end forces (``_start_nodal`` at
+        ``_start_time_s``, ``_last_nodal`` at ``end_s``) in the integral of its linear force
+        over ``[a_s, b_s]``."""
+        mid = 0.5 * (a_s + b_s - 2.0 * self._start_time_s) / (end_s - self._start_time_s)
+        return (b_s - a_s) * (1.0 - mid), (b_s - a_s) * mid
+
     def _add_part(
         self, impulse: npt.NDArray[np.float64], a_s: float, b_s: float, end_s: float
     ) -> None:
-        """Add the integral over ``[a_s, b_s]`` of the last sub-step's linear nodal force
-        (from ``_start_nodal`` at ``_start_time_s`` to ``_last_nodal`` at ``end_s``)."""
+        """Add the last sub-step's impulse over ``[a_s, b_s]`` (:meth:`_part_weights`)."""
         if b_s <= a_s:
             return
-        h = end_s - self._start_time_s
-        mid = 0.5 * (a_s + b_s - 2.0 * self._start_time_s) / h  # f's weight at the midpoint
-        impulse += ((b_s - a_s) * (1.0 - mid)) * self._start_nodal
-        impulse += ((b_s - a_s) * mid) * self._last_nodal
+        w_start, w_end = self._part_weights(a_s, b_s, end_s)
+        impulse += w_start * self._start_nodal
+        impulse += w_end * self._last_nodal
 
     def _pending(self, t1: float) -> npt.NDArray[np.float64]:
         """The node-summed impulse of the last sub-step after ``t1`` (straddling)."""
         s = self.solver
         if self._start_nodal is None or s.time_s <= t1:
             return np.zeros(3)
-        h = s.time_s - self._start_time_s
-        mid = 0.5 * (t1 + s.time_s - 2.0 * self._start_time_s) / h
-        fa, fb = self._start_nodal.sum(axis=0), self._last_nodal.sum(axis=0)
-        return (s.time_s - t1) * ((1.0 - mid) * fa + mid * fb)
+        w_start, w_end = self._part_weights(t1, s.time_s, s.time_s)
+        return w_start * self._start_nodal.sum(axis=0) + w_end * self._last_nodal.sum(axis=0)
 
     def advance(
         self,
