@@ -470,6 +470,61 @@ def momentum_records_into(particles, ps, rec):
         rec[k, 7] = 1.0 / rhos[k]
 
 
+# Each pass is a prange loop over particles that calls a compiled per-particle function (not
+# inlined): LLVM optimises a plain function's neighbour loops (it vectorises the kernel factors'
+# square roots, for one) but not the same loops inside numba's parallel loop body. The same
+# arithmetic in the same order: bitwise the same results; the pass in isolation (R0/24) took
+# 13-14 ms against 23-25 ms with the body written in the prange loop (docs/sph.md).
+
+
+@njit(error_model="numpy")
+def _continuity_row(k, nbr_k, n_k, rec, pj_k, pf_k, ms, m0, uniform, r2max, inv_h, gconst, coef):
+    """``d rho_k/dt`` of particle ``k`` and its number of pairs within ``2h``.
+
+    The list entries within ``2h`` go to ``pj_k``, their kernel factors to ``pf_k``.
+    """
+    xi = rec[k, 0]
+    yi = rec[k, 1]
+    zi = rec[k, 2]
+    # Two loops, the same arithmetic in the same order: the first keeps the list entries within
+    # 2h (their r^2 parked in pf_k) without a branch, the second sums over them. One loop with a
+    # "continue" on r^2 took twice as long: the support test is a branch that fails at random
+    # for a third of the entries, and the square roots wait on it.
+    c = 0
+    for t in range(n_k):
+        m = nbr_k[t]
+        dx = xi - rec[m, 0]
+        dy = yi - rec[m, 1]
+        dz = zi - rec[m, 2]
+        r2 = dx * dx + dy * dy + dz * dz
+        pj_k[c] = m  # (c <= t < capacity: the pair lists are as long as the Verlet lists)
+        pf_k[c] = r2
+        c += r2 < r2max
+    # grad_i W_ij = F_ij x_ij with F_ij = (dW/dr) / r (a loop of its own: it vectorises).
+    for t in range(c):
+        pf_k[t] = wendland_c2_gradient_factor_hoisted(pf_k[t], inv_h, gconst)
+    vxi = rec[k, 3]
+    vyi = rec[k, 4]
+    vzi = rec[k, 5]
+    rho_i = rec[k, 6]
+    s_rho = 0.0
+    s_dif = 0.0
+    for t in range(c):
+        m = pj_k[t]
+        f_ij = pf_k[t]
+        s_rho += continuity_pair(
+            m0 if uniform else ms[m],
+            vxi - rec[m, 3],
+            vyi - rec[m, 4],
+            vzi - rec[m, 5],
+            f_ij * (xi - rec[m, 0]),
+            f_ij * (yi - rec[m, 1]),
+            f_ij * (zi - rec[m, 2]),
+        )
+        s_dif += delta_sph_pair(coef, rho_i, rec[m, 6], rec[m, 7], f_ij)
+    return s_rho + s_dif, c
+
+
 @njit(parallel=True, error_model="numpy")
 def continuity_pass(particles, lists, constants, rec, drho, pairs):
     """Density rate of every particle into ``drho`` (kg/m^3/s), allocation-free.
@@ -494,58 +549,66 @@ def continuity_pass(particles, lists, constants, rec, drho, pairs):
     nbr = lists.nbr
     nbr_count = lists.count
     h_m = constants.h_m
-    n = rec.shape[0]
     r2max = 4.0 * h_m * h_m
     inv_h = 1.0 / h_m
     gconst = wendland_c2_gradient_constant(h_m)
     coef = 2.0 * constants.delta * h_m * constants.c0_m_s
-    for k in prange(n):
-        xi = rec[k, 0]
-        yi = rec[k, 1]
-        zi = rec[k, 2]
-        # Two loops, the same arithmetic in the same order: the first keeps the list entries
-        # within 2h (their r^2 parked in pf) without a branch, the second sums over them. One
-        # loop with a "continue" on r^2 took twice as long: the support test is a branch that
-        # fails at random for a third of the entries, and the square roots wait on it.
-        c = 0
-        for t in range(nbr_count[k]):
-            m = nbr[k, t]
-            dx = xi - rec[m, 0]
-            dy = yi - rec[m, 1]
-            dz = zi - rec[m, 2]
-            r2 = dx * dx + dy * dy + dz * dz
-            pj[k, c] = m  # (c <= t < capacity: the pair lists are as long as the Verlet lists)
-            pf[k, c] = r2
-            c += r2 < r2max
-        vxi = rec[k, 3]
-        vyi = rec[k, 4]
-        vzi = rec[k, 5]
-        rho_i = rec[k, 6]
-        s_rho = 0.0
-        s_dif = 0.0
-        for t in range(c):
-            m = pj[k, t]
-            # grad_i W_ij = F_ij x_ij with F_ij = (dW/dr) / r.
-            f_ij = wendland_c2_gradient_factor_hoisted(pf[k, t], inv_h, gconst)
-            pf[k, t] = f_ij
-            s_rho += continuity_pair(
-                m0 if uniform else ms[m],
-                vxi - rec[m, 3],
-                vyi - rec[m, 4],
-                vzi - rec[m, 5],
-                f_ij * (xi - rec[m, 0]),
-                f_ij * (yi - rec[m, 1]),
-                f_ij * (zi - rec[m, 2]),
-            )
-            s_dif += delta_sph_pair(coef, rho_i, rec[m, 6], rec[m, 7], f_ij)
-        drho[k] = s_rho + s_dif
-        pc[k] = c
+    for k in prange(rec.shape[0]):
+        drho[k], pc[k] = _continuity_row(
+            k, nbr[k], nbr_count[k], rec, pj[k], pf[k], ms, m0, uniform, r2max, inv_h, gconst, coef
+        )
 
 
 def _make_momentum_pass(artificial_viscosity: bool, viscous: bool):
     # The momentum pass with its two optional terms compiled in or out (numba freezes the
     # closure's booleans). At alpha = 0 (what every case runs), in isolation on a noisy
     # machine, the fastest of 21 calls: 15.3-22.1 ms against 16.8-26.0 ms with the branches.
+    @njit(error_model="numpy")
+    def momentum_row(k, pj_k, pf_k, c, rec, rhos, ms, m0, uniform, constants, eta2, acc):
+        # The acceleration of particle k from its c pairs (see continuity_pass on why a pass's
+        # body is a function of its own).
+        h_m = constants.h_m
+        c0_m_s = constants.c0_m_s
+        nu_m2_s = constants.nu_m2_s
+        alpha = constants.alpha
+        xi = rec[k, 0]
+        yi = rec[k, 1]
+        zi = rec[k, 2]
+        vxi = rec[k, 3]
+        vyi = rec[k, 4]
+        vzi = rec[k, 5]
+        pr2_i = rec[k, 6]
+        inv_rho_i = rec[k, 7]
+        s_ax = 0.0
+        s_ay = 0.0
+        s_az = 0.0
+        for t in range(c):
+            m = pj_k[t]
+            f_ij = pf_k[t]
+            dx = xi - rec[m, 0]
+            dy = yi - rec[m, 1]
+            dz = zi - rec[m, 2]
+            r2 = dx * dx + dy * dy + dz * dz
+            m_j = m0 if uniform else ms[m]
+            vx = vxi - rec[m, 3]
+            vy = vyi - rec[m, 4]
+            vz = vzi - rec[m, 5]
+            fp = pressure_pair(m_j, pr2_i, rec[m, 6])
+            if artificial_viscosity and alpha != 0.0:
+                vdotx = vx * dx + vy * dy + vz * dz
+                fp += artificial_viscosity_pair(
+                    alpha, c0_m_s, h_m, m_j, rhos[k], rhos[m], vdotx, r2, eta2
+                )
+            fv = 0.0
+            if viscous and nu_m2_s != 0.0:
+                fv = morris_viscosity_pair(m_j, nu_m2_s, inv_rho_i, rec[m, 7], f_ij, r2, eta2)
+            s_ax += f_ij * (fp * dx) + fv * vx
+            s_ay += f_ij * (fp * dy) + fv * vy
+            s_az += f_ij * (fp * dz) + fv * vz
+        acc[k, 0] = s_ax
+        acc[k, 1] = s_ay
+        acc[k, 2] = s_az
+
     @njit(parallel=True, error_model="numpy")
     def momentum_pass(particles, pairs, constants, rec, acc):
         """Fluid acceleration of every particle into ``acc`` (m/s^2), allocation-free.
@@ -569,50 +632,9 @@ def _make_momentum_pass(artificial_viscosity: bool, viscous: bool):
         pj = pairs.j
         pf = pairs.f
         pc = pairs.count
-        h_m = constants.h_m
-        c0_m_s = constants.c0_m_s
-        nu_m2_s = constants.nu_m2_s
-        alpha = constants.alpha
-        n = rec.shape[0]
-        eta2 = 0.01 * h_m * h_m
-        for k in prange(n):
-            xi = rec[k, 0]
-            yi = rec[k, 1]
-            zi = rec[k, 2]
-            vxi = rec[k, 3]
-            vyi = rec[k, 4]
-            vzi = rec[k, 5]
-            pr2_i = rec[k, 6]
-            inv_rho_i = rec[k, 7]
-            s_ax = 0.0
-            s_ay = 0.0
-            s_az = 0.0
-            for t in range(pc[k]):
-                m = pj[k, t]
-                f_ij = pf[k, t]
-                dx = xi - rec[m, 0]
-                dy = yi - rec[m, 1]
-                dz = zi - rec[m, 2]
-                r2 = dx * dx + dy * dy + dz * dz
-                m_j = m0 if uniform else ms[m]
-                vx = vxi - rec[m, 3]
-                vy = vyi - rec[m, 4]
-                vz = vzi - rec[m, 5]
-                fp = pressure_pair(m_j, pr2_i, rec[m, 6])
-                if artificial_viscosity and alpha != 0.0:
-                    vdotx = vx * dx + vy * dy + vz * dz
-                    fp += artificial_viscosity_pair(
-                        alpha, c0_m_s, h_m, m_j, rhos[k], rhos[m], vdotx, r2, eta2
-                    )
-                fv = 0.0
-                if viscous and nu_m2_s != 0.0:
-                    fv = morris_viscosity_pair(m_j, nu_m2_s, inv_rho_i, rec[m, 7], f_ij, r2, eta2)
-                s_ax += f_ij * (fp * dx) + fv * vx
-                s_ay += f_ij * (fp * dy) + fv * vy
-                s_az += f_ij * (fp * dz) + fv * vz
-            acc[k, 0] = s_ax
-            acc[k, 1] = s_ay
-            acc[k, 2] = s_az
+        eta2 = 0.01 * constants.h_m * constants.h_m
+        for k in prange(rec.shape[0]):
+            momentum_row(k, pj[k], pf[k], pc[k], rec, rhos, ms, m0, uniform, constants, eta2, acc)
 
     return momentum_pass
 

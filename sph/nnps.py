@@ -232,6 +232,31 @@ def brute_force_neighbours(
     return [np.flatnonzero(row < radius_m * radius_m) for row in d2]
 
 
+@njit(error_model="numpy")
+def _fill_list(k, xs, cell_start, cell_ijk, dims, reach, r2max, nbr_k):
+    # The list of point k into nbr_k; returns its length (see _fill_columns).
+    last = nbr_k.shape[0] - 1
+    cnt = 0
+    ci = cell_ijk[k, 0]
+    cj = cell_ijk[k, 1]
+    ck = cell_ijk[k, 2]
+    xk = xs[k, 0]
+    yk = xs[k, 1]
+    zk = xs[k, 2]
+    c_lo = max(ck - reach, 0)
+    c_hi = min(ck + reach, dims[2] - 1)
+    for a in range(max(ci - reach, 0), min(ci + reach + 1, dims[0])):
+        for b in range(max(cj - reach, 0), min(cj + reach + 1, dims[1])):
+            base = (a * dims[1] + b) * dims[2]
+            for m in range(cell_start[base + c_lo], cell_start[base + c_hi + 1]):
+                d0 = xk - xs[m, 0]
+                d1 = yk - xs[m, 1]
+                d2 = zk - xs[m, 2]
+                nbr_k[min(cnt, last)] = m
+                cnt += (d0 * d0 + d1 * d1 + d2 * d2 < r2max) & (m != k)
+    return cnt
+
+
 @njit(parallel=True, error_model="numpy")
 def _fill_columns(xs, cell_start, cell_ijk, dims, reach, radius_m, nbr, count):
     # The cells of one (a, b) column are consecutive in the sorted order (z is the fastest
@@ -242,30 +267,12 @@ def _fill_columns(xs, cell_start, cell_ijk, dims, reach, radius_m, nbr, count):
     # branch: the test fails at random for most candidates, and the branch's mispredictions
     # made the build 1.7 times slower). So the slot after a list's last entry is scratch: a
     # list fits only if count < capacity, and past the capacity the last slot is overwritten;
-    # the caller sees count >= capacity and builds again with longer lists.
-    n = xs.shape[0]
-    last = nbr.shape[1] - 1
+    # the caller sees count >= capacity and builds again with longer lists. A point's list is
+    # a function of its own (as the pair passes' bodies, sph.equations: LLVM optimises it
+    # there, not in the parallel loop's body).
     r2max = radius_m * radius_m
-    for k in prange(n):
-        cnt = 0
-        ci = cell_ijk[k, 0]
-        cj = cell_ijk[k, 1]
-        ck = cell_ijk[k, 2]
-        xk = xs[k, 0]
-        yk = xs[k, 1]
-        zk = xs[k, 2]
-        c_lo = max(ck - reach, 0)
-        c_hi = min(ck + reach, dims[2] - 1)
-        for a in range(max(ci - reach, 0), min(ci + reach + 1, dims[0])):
-            for b in range(max(cj - reach, 0), min(cj + reach + 1, dims[1])):
-                base = (a * dims[1] + b) * dims[2]
-                for m in range(cell_start[base + c_lo], cell_start[base + c_hi + 1]):
-                    d0 = xk - xs[m, 0]
-                    d1 = yk - xs[m, 1]
-                    d2 = zk - xs[m, 2]
-                    nbr[k, min(cnt, last)] = m
-                    cnt += (d0 * d0 + d1 * d1 + d2 * d2 < r2max) & (m != k)
-        count[k] = cnt
+    for k in prange(xs.shape[0]):
+        count[k] = _fill_list(k, xs, cell_start, cell_ijk, dims, reach, r2max, nbr[k])
 
 
 @njit
