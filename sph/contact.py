@@ -638,34 +638,76 @@ def _node_box_distance2(px: float, py: float, pz: float, x0, x1, x2, x3) -> floa
     return d2
 
 
-# Inlined by numba (inline="always"): LLVM keeps it as a call from the parallel loop, which made
-# the contact 5 % slower.
-@njit(inline="always")
+@njit
+def _nodes(X, quads, q):
+    """The four nodes of quad ``q`` as 3-tuples (values: unlike row views ``X[a]`` they cost no
+    reference count, an atomic operation on ``X`` that the threads contend for)."""
+    a, b, c, d = quads[q, 0], quads[q, 1], quads[q, 2], quads[q, 3]
+    return (
+        (X[a, 0], X[a, 1], X[a, 2]),
+        (X[b, 0], X[b, 1], X[b, 2]),
+        (X[c, 0], X[c, 1], X[c, 2]),
+        (X[d, 0], X[d, 1], X[d, 2]),
+    )
+
+
+@njit
+def _box_distance2(px: float, py: float, pz: float, X, quads, q, lo, hi) -> float:
+    """Squared distance from ``p`` to quad ``q``'s node box, ``inf`` if ``p`` is outside the
+    quad's dilated box (the quad is then no candidate)."""
+    if px < lo[q, 0] or px > hi[q, 0] or py < lo[q, 1] or py > hi[q, 1]:
+        return np.inf
+    if pz < lo[q, 2] or pz > hi[q, 2]:
+        return np.inf
+    x0, x1, x2, x3 = _nodes(X, quads, q)
+    return _node_box_distance2(px, py, pz, x0, x1, x2, x3)
+
+
+@njit
+def _closest_on(px: float, py: float, pz: float, X, quads, q):
+    """``(q, d2, xi, eta, g, nx, ny, nz)`` of quad ``q`` (see :func:`_nearest_quad`)."""
+    x0, x1, x2, x3 = _nodes(X, quads, q)
+    xi, eta, cx, cy, cz, nx, ny, nz = closest_point_on_quad(px, py, pz, x0, x1, x2, x3)
+    rx = px - cx
+    ry = py - cy
+    rz = pz - cz
+    return (q, rx * rx + ry * ry + rz * rz, xi, eta, rx * nx + ry * ny + rz * nz, nx, ny, nz)
+
+
+# A plain function called from the parallel loop: inlined into numba's parallel loop body
+# (inline="always", as it was) LLVM optimised it worse, and the contact of a spread lamella
+# (33,000 particles near the wall, R0/24 at 2 ms, in isolation) took 11.8 ms against 8.5 ms.
+@njit
 def _nearest_quad(px: float, py: float, pz: float, X, quads, candidates, lo, hi):
     """Nearest closest point to ``p`` over the ``candidates`` whose dilated box holds ``p``.
 
     Returns ``(q, d2, xi, eta, g, nx, ny, nz)``: the quad (-1 if none), the squared distance,
-    the parametric coordinates, the signed normal gap ``(p - c) . n`` and the normal.
+    the parametric coordinates, the signed normal gap ``(p - c) . n`` and the normal; of
+    quads at the same distance, the first candidate (the candidates are in quad order).
+
+    A bilinear quad lies in the box of its nodes, so a quad whose box is farther than the
+    best distance so far cannot be nearer: the quad with the nearest box is solved first
+    (on a face it is nearly always the nearest quad), and the others only if their box is
+    within the best distance (the slack keeps round-off from ever dropping a quad that would
+    win). Solving the candidates in their order instead made a particle above a face solve
+    4-5 quads rather than 1-2; the result is the same quad either way.
     """
-    best = (-1, np.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    first = -1
+    first_d2 = np.inf
     for q in candidates:
-        if px < lo[q, 0] or px > hi[q, 0] or py < lo[q, 1] or py > hi[q, 1]:
+        b2 = _box_distance2(px, py, pz, X, quads, q, lo, hi)
+        if b2 < first_d2:
+            first = q
+            first_d2 = b2
+    if first < 0:
+        return (-1, np.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    best = _closest_on(px, py, pz, X, quads, first)
+    for q in candidates:
+        if q == first or _box_distance2(px, py, pz, X, quads, q, lo, hi) > best[1] * (1.0 + 1e-9):
             continue
-        if pz < lo[q, 2] or pz > hi[q, 2]:
-            continue
-        x0, x1, x2, x3 = X[quads[q, 0]], X[quads[q, 1]], X[quads[q, 2]], X[quads[q, 3]]
-        # A bilinear quad lies in the box of its nodes, so a quad whose box is farther than
-        # the best distance so far cannot be nearer (the slack keeps round-off from ever
-        # dropping a quad that would win): skipping it leaves the result unchanged.
-        if _node_box_distance2(px, py, pz, x0, x1, x2, x3) > best[1] * (1.0 + 1e-9):
-            continue
-        xi, eta, cx, cy, cz, nx, ny, nz = closest_point_on_quad(px, py, pz, x0, x1, x2, x3)
-        rx = px - cx
-        ry = py - cy
-        rz = pz - cz
-        d2 = rx * rx + ry * ry + rz * rz
-        if d2 < best[1]:
-            best = (q, d2, xi, eta, rx * nx + ry * ny + rz * nz, nx, ny, nz)
+        trial = _closest_on(px, py, pz, X, quads, q)
+        if trial[1] < best[1] or (trial[1] == best[1] and q < best[0]):
+            best = trial
     return best
 
 
