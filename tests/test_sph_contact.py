@@ -64,6 +64,43 @@ def test_action_equals_reaction_on_deformed_surface(seed):
     assert np.array_equal(res2.particle_force_N, res.particle_force_N)
 
 
+def _brute_force_nearest(p, X, quads):
+    """The quad nearest ``p`` over every quad (ties to the lowest index) and its gap."""
+    best_q, best_d2, best_g = -1, np.inf, np.nan
+    for q in range(quads.shape[0]):
+        x0, x1, x2, x3 = (X[a] for a in quads[q])
+        _, _, cx, cy, cz, nx, ny, nz = closest_point_on_quad(*p, x0, x1, x2, x3)
+        r = p - np.array([cx, cy, cz])
+        d2 = float(r @ r)
+        if d2 < best_d2:
+            best_q, best_d2, best_g = q, d2, float(r @ np.array([nx, ny, nz]))
+    return best_q, best_g
+
+
+@pytest.mark.parametrize("surface", ["flat, points above edges and nodes", "warped"])
+def test_contact_quad_is_the_nearest_of_all_quads(surface):
+    # The binned search (solving the quad with the nearest node box first) picks the quad a
+    # search over every quad picks, ties included: above a flat grid's edges and nodes two or
+    # four quads are exactly as near, and the lowest index must win in both.
+    rng = np.random.default_rng(7)
+    if surface == "warped":
+        X, _, quads = _deformed_surface(3)
+        x = rng.uniform([-1e-3, -1e-3, -1.5e-4], [1e-3, 1e-3, 2e-4], (400, 3))
+    else:
+        X, quads = flat_quad_grid(1e-3, 2.5e-4)
+        g = np.linspace(-7.5e-4, 7.5e-4, 13)  # nodes, edge midpoints and quad centres
+        gx, gy = np.meshgrid(g, g, indexing="ij")
+        heights = rng.uniform(-0.9e-4, 0.9e-4, gx.size)
+        x = np.column_stack([gx.ravel(), gy.ravel(), heights])
+    res = compute_contact(x, np.zeros_like(x), X, np.zeros_like(X), quads, LAW)
+    active = np.flatnonzero(res.quad_index >= 0)
+    assert active.size > 40
+    for i in active:
+        q, gap = _brute_force_nearest(x[i], X, quads)
+        assert res.quad_index[i] == q
+        assert res.gap_m[i] == pytest.approx(gap, rel=0.0, abs=1e-15)
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_closest_point_matches_dense_sampling(seed):
     rng = np.random.default_rng(seed)
