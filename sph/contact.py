@@ -683,7 +683,8 @@ def _nearest_quad(px: float, py: float, pz: float, X, quads, candidates, lo, hi)
 
     Returns ``(q, d2, xi, eta, g, nx, ny, nz)``: the quad (-1 if none), the squared distance,
     the parametric coordinates, the signed normal gap ``(p - c) . n`` and the normal; of
-    quads at the same distance, the first candidate (the candidates are in quad order).
+    quads at the same distance, the one of lowest index (the first candidate: the candidates
+    are in quad order).
 
     A bilinear quad lies in the box of its nodes, so a quad whose box is farther than the
     best distance so far cannot be nearer: the quad with the nearest box is solved first

@@ -473,8 +473,8 @@ def momentum_records_into(particles, ps, rec):
 # Each pass is a prange loop over particles that calls a compiled per-particle function (not
 # inlined): LLVM optimises a plain function's neighbour loops (it vectorises the kernel factors'
 # square roots, for one) but not the same loops inside numba's parallel loop body. The same
-# arithmetic in the same order: bitwise the same results; the pass in isolation (R0/24) took
-# 13-14 ms against 23-25 ms with the body written in the prange loop (docs/sph.md).
+# arithmetic in the same order: bitwise the same results; the density pass in isolation (R0/24)
+# took 13.3 ms against 18.5 ms with the body written in the prange loop (docs/sph.md).
 
 
 @njit(error_model="numpy")
@@ -565,8 +565,8 @@ def _make_momentum_pass(artificial_viscosity: bool, viscous: bool):
     # machine, the fastest of 21 calls: 15.3-22.1 ms against 16.8-26.0 ms with the branches.
     @njit(error_model="numpy")
     def momentum_row(k, pj_k, pf_k, c, rec, rhos, ms, m0, uniform, constants, eta2, acc):
-        # The acceleration of particle k from its c pairs (see continuity_pass on why a pass's
-        # body is a function of its own).
+        # The acceleration of particle k from its c pairs (a function of its own: see the
+        # comment above _continuity_row).
         h_m = constants.h_m
         c0_m_s = constants.c0_m_s
         nu_m2_s = constants.nu_m2_s
