@@ -690,8 +690,9 @@ def _nearest_quad(px: float, py: float, pz: float, X, quads, candidates, lo, hi)
     best distance so far cannot be nearer: the quad with the nearest box is solved first
     (on a face it is nearly always the nearest quad), and the others only if their box is
     within the best distance (the slack keeps round-off from ever dropping a quad that would
-    win). Solving the candidates in their order instead made a particle above a face solve
-    4-5 quads rather than 1-2; the result is the same quad either way.
+    win). Solving the candidates in their order instead, a particle of a spread lamella
+    (R0/24 at 2 ms, within the search margin of a flat wall) solved 3.5 quads on average,
+    against 1.0 this way; the result is the same quad either way.
     """
     first = -1
     first_d2 = np.inf
