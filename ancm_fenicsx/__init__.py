@@ -24,15 +24,15 @@ __all__ = ["MODELS", "__version__", "load_case", "run"]
 
 def __getattr__(name: str):
     if name == "run":
-        from .runner import run
+        from ancm_fenicsx.runner import run
 
         return run
     if name == "MODELS":
-        from .models import MODELS
+        from ancm_fenicsx.models.registry import MODELS
 
         return MODELS
     if name == "load_case":
-        from .config import load_case
+        from ancm_fenicsx.config import load_case
 
         return load_case
     raise AttributeError(f"module 'ancm_fenicsx' has no attribute {name!r}")

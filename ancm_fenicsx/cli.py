@@ -20,7 +20,6 @@ import logging
 import os
 import sys
 from functools import partial
-from pathlib import Path
 
 __all__ = ["main", "quiet_compiler_logs"]
 
@@ -69,7 +68,7 @@ def _add_set(p: argparse.ArgumentParser, metavar: str, example: str) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    from .models import MODELS
+    from ancm_fenicsx.models.registry import MODELS
 
     parser = argparse.ArgumentParser(prog="ancm", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -103,8 +102,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _run(args: argparse.Namespace, comm) -> int:
-    from .config import load_case
-    from .runner import run
+    from ancm_fenicsx.config import load_case
+    from ancm_fenicsx.runner import run
 
     case = load_case(args.case, _shorthands(args))
     out = args.out or f"results/{case.case.name}-{args.model}"
@@ -113,9 +112,9 @@ def _run(args: argparse.Namespace, comm) -> int:
 
 
 def _rigid_wall_table(args: argparse.Namespace, comm) -> int:
-    from .config import load_case
-    from .rigid_wall import make_rigid_wall_table
-    from .sph_coupled import wait_for_root
+    from ancm_fenicsx.config import load_case
+    from ancm_fenicsx.loads.rigid_wall import make_rigid_wall_table
+    from ancm_fenicsx.models.sph_droplet import wait_for_root
 
     case = load_case(args.case, _shorthands(args))
     if comm.rank == 0:  # one droplet, on numba threads over every core; the others sleep
@@ -135,24 +134,35 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
     args = _parser().parse_args(argv)
     if args.command == "plot":
-        from .plots import main as plot_main
+        from ancm_fenicsx.plots.run import main as plot_main
 
         return plot_main([*args.run_dirs, *(["--out", args.out] if args.out else [])])
     from mpi4py import MPI
 
-    from .checkpoint import CheckpointError, OutputWriteError, RunLockError
-    from .config import CaseError
-    from .runner import RunInterrupted
-    from .solver import TimeStepError
-    from .sweep import SweepError
+    from ancm_fenicsx.config import CaseError
+    from ancm_fenicsx.io.checkpoint import CheckpointError, OutputWriteError, RunLockError
+    from ancm_fenicsx.runner import RunInterrupted
+    from ancm_fenicsx.study.sweep import SweepError
+    from ancm_fenicsx.substrate.solver import TimeStepError
 
     quiet_compiler_logs()
     comm = MPI.COMM_WORLD
     try:
         if args.command == "study":
-            from .study import run_study
+            from ancm_fenicsx.study.run import run_study
 
-            return run_study(Path(args.study), args, comm)
+            return run_study(
+                args.study,
+                args.out,
+                comm,
+                overrides=args.set,
+                t_end_s=args.t_end,
+                max_steps=args.max_steps,
+                recompute=args.recompute,
+                ranks_per_run=args.ranks_per_run,
+                refine=args.refine,
+                verbose=not args.quiet,
+            )
         if args.command == "rigid-wall-table":
             return _rigid_wall_table(args, comm)
         return _run(args, comm)

@@ -36,6 +36,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, ClassVar, Literal, NoReturn, TypeVar, get_args
 
+from sph.parameters import SPHParameters  # plain data: no numba
+
 __all__ = [
     "OPERATORS",
     "REQUIRED",
@@ -83,11 +85,11 @@ _AxisymmetricRadius = Literal["equal-area", "inscribed"]
 _BOUNDARIES: tuple[str, ...] = get_args(_Boundary)
 _LOAD_MODELS: tuple[str, ...] = get_args(_LoadModel)
 _ARRIVALS: tuple[str, ...] = get_args(_Arrival)
-#: ``[run] operator`` values (see :mod:`ancm_fenicsx.operator`), the default first.
+#: ``[run] operator`` values (see :mod:`ancm_fenicsx.substrate.operator`), the default first.
 OPERATORS: tuple[str, ...] = get_args(_Operator)
 _DISTRIBUTIONS: tuple[str, ...] = get_args(_Distribution)
 _SUBSTEPPINGS: tuple[str, ...] = get_args(_Substepping)
-#: ``[substrate] geometry`` values (see :mod:`ancm_fenicsx.geometries`), the default first.
+#: ``[substrate] geometry`` values (:mod:`ancm_fenicsx.substrate.geometries`), the default first.
 GEOMETRIES: tuple[str, ...] = get_args(_Geometry)
 _AXI_RADII: tuple[str, ...] = get_args(_AxisymmetricRadius)
 
@@ -253,7 +255,7 @@ class LoadOptions(_Section):
     rigid_wall_table: str | None = _key(
         str,
         "",
-        "the SPH droplet's rigid-wall pressure table (HDF5, ancm_fenicsx.rigid_wall) for "
+        "the SPH droplet's rigid-wall pressure table (HDF5, ancm_fenicsx.loads.rigid_wall) for "
         "model = 'rigid-wall-table' and the ancm-rw model; relative to the case file's folder "
         "('' -> None)",
     )
@@ -384,6 +386,8 @@ class Case:
         run: ``[run]``.
         sph: ``[sph]``.
         geometry_aware: ``[geometry_aware]``.
+        sph_parameters: the SPH droplet's parameters of ``[sph]`` and ``[droplet]``, every
+            default resolved (``sph.SPHParameters``).
     """
 
     source: str
@@ -395,6 +399,7 @@ class Case:
     run: RunOptions
     sph: SPHOptions
     geometry_aware: GeometryAwareOptions
+    sph_parameters: SPHParameters = field(compare=False, repr=False)
 
     def __getitem__(self, section: str) -> Any:
         """The section object of ``section`` (``case["droplet"]`` is ``case.droplet``).
@@ -603,7 +608,7 @@ def _check_droplet(v: _Values, fail: _Fail) -> None:
             "droplet",
             "impact_angle_deg",
             "only normal impact (90) is supported by the solvers; eq. (1) for other angles "
-            "is available as ancm_fenicsx.load.pressure_eq1",
+            "is available as ancm_fenicsx.loads.analytical.pressure_eq1",
         )
 
 
@@ -761,21 +766,28 @@ def _case_folder(source: str) -> Path:
     return Path(source).parent
 
 
-def _sph_sound_speed(dx_m: float, droplet: Mapping[str, Any], source: str) -> float:
-    """The SPH solver's default sound speed for this droplet."""
-    from sph.solver import SPHParameters  # numba: only when needed
-
+def _sph_parameters(v: _Values, source: str) -> SPHParameters:
+    """The SPH droplet's parameters of the ``[sph]`` table, every default resolved: the one
+    place they are resolved (the coupled droplet and the rigid-wall table take them as they
+    are)."""
+    d, sph = v["droplet"], v["sph"]
+    given = {
+        "dx_m": sph["dx_m"] or None,
+        "sound_speed_m_s": sph["sound_speed_m_s"] or None,
+        "distribution": sph["distribution"],
+        "contact_damping_ratio": sph["contact_damping_ratio"],
+    }
     try:
-        params = SPHParameters(dx_m=dx_m, sound_speed_m_s=None).resolve(
-            droplet["radius_m"], droplet["speed_m_s"], droplet["density_kg_m3"]
+        return SPHParameters.from_mapping(given).resolve(
+            d["radius_m"], d["speed_m_s"], d["density_kg_m3"]
         )
     except ValueError as err:  # pragma: no cover - the checks above exclude it
-        raise CaseError(f"{source}: [sph] sound_speed_m_s: {err}") from None
-    return float(params.sound_speed_m_s)
+        raise CaseError(f"{source}: [sph]: {err}") from None
 
 
-def _resolve(values: _Values, raw: Mapping[str, Any], source: str) -> _Values:
-    """A copy of the typed values with every sentinel replaced by its meaning."""
+def _resolve(values: _Values, raw: Mapping[str, Any], source: str) -> tuple[_Values, SPHParameters]:
+    """A copy of the typed values with every sentinel replaced by its meaning, and the SPH
+    droplet's resolved parameters."""
     v = copy.deepcopy(values)
     d, s, ld, r, sph = v["droplet"], v["substrate"], v["load"], v["run"], v["sph"]
     r0, u0 = d["radius_m"], d["speed_m_s"]
@@ -794,10 +806,9 @@ def _resolve(values: _Values, raw: Mapping[str, Any], source: str) -> _Values:
     r["dt_s"] = r["dt_s"] or None
     r["max_dt_s"] = r["max_dt_s"] or None
     r["max_steps"] = r["max_steps"] or None
-    sph["dx_m"] = sph["dx_m"] or r0 / 24.0
-    if not sph["sound_speed_m_s"]:
-        sph["sound_speed_m_s"] = _sph_sound_speed(sph["dx_m"], d, source)
-    return v
+    params = _sph_parameters(v, source)
+    sph["dx_m"], sph["sound_speed_m_s"] = params.dx_m, params.sound_speed_m_s
+    return v, params
 
 
 # ---------------------------------------------------------------------------------------------
@@ -821,9 +832,9 @@ def validate_case(raw: Mapping[str, Any], source: str = "<case>") -> Case:
     source = str(source)
     values = _read_sections(raw, source)
     _check_physics(values, source)
-    resolved = _resolve(values, raw, source)
+    resolved, sph_parameters = _resolve(values, raw, source)
     sections = {name: cls(**resolved[name]) for name, cls in _SECTIONS.items()}
-    return Case(source=source, raw=copy.deepcopy(dict(raw)), **sections)
+    return Case(source, copy.deepcopy(dict(raw)), **sections, sph_parameters=sph_parameters)
 
 
 def load_case(path: str | Path, overrides: Iterable[str] | Mapping[str, Any] | None = None) -> Case:

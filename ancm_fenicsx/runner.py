@@ -19,16 +19,24 @@ import dolfinx
 import numpy as np
 from mpi4py import MPI
 
-from . import __version__
-from .checkpoint import CheckpointError, CheckpointStore, OutputWriteError, RunLock, run_spec
-from .config import Case, CaseError
-from .geometries import SOLVERS
-from .load import AnalyticalLoad, PressureLoad, case_pressure_load
-from .loading import Loading, LoadingContext
-from .models import MODELS, Model
-from .outputs import FieldOutputs, HistoryWriter, summarize, write_summary
-from .results import peak_force
-from .solver import StepDiagnostics
+from ancm_fenicsx import __version__
+from ancm_fenicsx.config import Case, CaseError
+from ancm_fenicsx.io.checkpoint import (
+    CheckpointError,
+    CheckpointStore,
+    OutputWriteError,
+    RunLock,
+    checkpoint_spec,
+)
+from ancm_fenicsx.io.outputs import FieldOutputs, HistoryWriter, summarize, write_summary
+from ancm_fenicsx.io.results import peak_force
+from ancm_fenicsx.loads.analytical import AnalyticalLoad
+from ancm_fenicsx.loads.base import PressureLoad
+from ancm_fenicsx.loads.case_load import case_pressure_load
+from ancm_fenicsx.models.base import Loading, LoadingContext
+from ancm_fenicsx.models.registry import MODELS, Model
+from ancm_fenicsx.substrate.geometries import SOLVERS
+from ancm_fenicsx.substrate.solver import StepDiagnostics
 
 __all__ = ["RunInterrupted", "StopFlag", "build_solver", "health_check", "run"]
 
@@ -64,8 +72,13 @@ class StopFlag:
         return False
 
 
-def model_for(name: str | Model, case: Case) -> Model:
-    """The registered model, checked against the case (before any collective)."""
+def model_for(name: str | Model, case: Case) -> tuple[Model, Case]:
+    """The registered model and the case as it runs it (:meth:`Model.case_for`), checked
+    against each other before any collective.
+
+    Raises:
+        CaseError: an unknown model, or a case the model cannot run.
+    """
     model = MODELS.get(name) if isinstance(name, str) else name
     if model is None:
         raise CaseError(f"unknown model {name!r}: choose from {', '.join(MODELS)}")
@@ -76,20 +89,21 @@ def model_for(name: str | Model, case: Case) -> Model:
             f"{case.source}: [substrate] geometry = {case.substrate.geometry!r}: the "
             f"{model.name} model runs on {' or '.join(map(repr, model.geometries))} only"
         )
-    model.check(model.case_for(case))
-    return model
+    case = model.case_for(case)
+    model.check_case(case)
+    return model, case
 
 
 def build_solver(case: Case, comm: MPI.Comm, mesh_data=None):
     """Mesh and solver of a case (collective): the solver class of its ``[substrate]
-    geometry`` (:data:`~ancm_fenicsx.geometries.SOLVERS`).
+    geometry`` (:data:`~ancm_fenicsx.substrate.geometries.SOLVERS`).
 
     Args:
         mesh_data: ``(mesh, facet_tags, info)`` of this case's substrate to reuse (e.g. to time
             two operators on one mesh); built with gmsh when None.
 
     Returns:
-        The :class:`~ancm_fenicsx.solver.ExplicitSolver` and the mesh's
+        The :class:`~ancm_fenicsx.substrate.solver.ExplicitSolver` and the mesh's
         :class:`~meshes.substrate.MeshInfo`.
     """
     solver_class = SOLVERS[case.substrate.geometry]
@@ -171,13 +185,13 @@ def run(
     Args:
         case: a resolved case (its ``[run]`` section says quarter or full model, the end time
             and the step cap).
-        model: a name of :data:`~ancm_fenicsx.models.MODELS` (``"ancm"``, ``"ancm-ga"``,
-            ``"sph"``) or a :class:`~ancm_fenicsx.models.Model`.
+        model: a name of :data:`~ancm_fenicsx.models.registry.MODELS` (``"ancm"``, ``"ancm-ga"``,
+            ``"sph"``) or a :class:`~ancm_fenicsx.models.registry.Model`.
         out_dir: output folder (created).
         comm: the communicator of this run.
         verbose: rank 0 prints set-up and progress.
         restart: continue from the newest usable checkpoint in ``out_dir``
-            (:mod:`~ancm_fenicsx.checkpoint`); the run then ends as if it had never stopped.
+            (:mod:`~ancm_fenicsx.io.checkpoint`); the run then ends as if it had never stopped.
 
     Returns:
         The summary (on every rank).
@@ -191,8 +205,7 @@ def run(
         RunInterrupted: after writing the partial outputs, if the run stopped early.
         OutputWriteError: an output or checkpoint could not be written (the disk is full).
     """
-    spec = model_for(model, case)
-    case = spec.case_for(case)
+    spec, case = model_for(model, case)
     pressure = case_pressure_load(case)
     return _Run(case, spec, pressure, Path(out_dir), comm, verbose, restart).execute()
 
@@ -231,7 +244,7 @@ class _Run:
         """Checkpoints, loading, outputs; the saved state of a restarted run."""
         case, comm, out = self.case, self.comm, self.out
         versions = {"package_version": __version__, "dolfinx_version": dolfinx.__version__}
-        spec = run_spec(case, self.model.name, comm.size, versions)
+        spec = checkpoint_spec(case, self.model.name, comm.size, versions)
         self.store = CheckpointStore(out, spec, comm, case.run.checkpoint_keep)
         resumed = self.store.latest(self.say) if restart else None
         if resumed is None:
@@ -241,7 +254,7 @@ class _Run:
         ctx = LoadingContext(
             case, self.solver.face, comm, out, self.say, self.pressure, self.solver.symmetry_factor
         )
-        self.loading: Loading = self.model.loading(ctx)
+        self.loading: Loading = self.model.make_loading(ctx)
         self.history = self._history() if self.rank0 else None
         fields_done = None if resumed is None else resumed[1]["run/field_times_s"].size
         self.fields = FieldOutputs(self.solver, case, out, resume_count=fields_done)

@@ -10,7 +10,7 @@ limit, so the 250 um grid's bottom is 375 um), with the automatic step (0.9 x th
 limit), and reports for every run: each probe's largest depression and its time, the paper's
 initial elevation at r = 1 mm and the centre oscillation (amplitude and period, below); for
 the three finest grids the observed order, the Richardson-extrapolated value and the
-fine-grid GCI (:mod:`ancm_fenicsx.convergence`). Finished runs in ``--out`` are reused.
+fine-grid GCI (:mod:`ancm_fenicsx.study.convergence`). Finished runs in ``--out`` are reused.
 
 The centre oscillation: u_z(r = 0) less its 0.3 ms moving average, over 0.6-1.2 ms (while the
 load acts); amplitude = half its peak-to-peak, period = twice the mean spacing of its zero
@@ -34,9 +34,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ancm_fenicsx.convergence import convergence_table  # noqa: E402
-from ancm_fenicsx.limit import initial_elevation, max_depression, probe_series  # noqa: E402
-from ancm_fenicsx.results import load_history, moving_average  # noqa: E402
+from ancm_fenicsx.io.results import load_history, moving_average  # noqa: E402
+from ancm_fenicsx.study.convergence import convergence_table  # noqa: E402
+from ancm_fenicsx.study.limit import initial_elevation, max_depression, probe_series  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 PROBES_M = (0.5e-3, 1.0e-3, 1.5e-3, 2.0e-3)

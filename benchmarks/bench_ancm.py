@@ -23,8 +23,9 @@ import numpy as np
 from mpi4py import MPI
 
 from ancm_fenicsx.config import load_case
-from ancm_fenicsx.load import case_pressure_load
-from ancm_fenicsx.loading import FaceLoad, LoadingContext
+from ancm_fenicsx.loads.case_load import case_pressure_load
+from ancm_fenicsx.models.base import LoadingContext
+from ancm_fenicsx.models.face_load import FaceLoad
 from ancm_fenicsx.runner import build_solver
 from meshes.substrate import build_substrate_mesh
 

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from mpi4py import MPI
 
-from ancm_fenicsx.sweep import plan, sweep
+from ancm_fenicsx.study.sweep import plan, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -30,12 +30,12 @@ from mpi4py import MPI
 
 from ancm_fenicsx.cli import quiet_compiler_logs
 from ancm_fenicsx.config import load_case, parse_override
-from ancm_fenicsx.figures import errors_against
-from ancm_fenicsx.limit import probe_series
-from ancm_fenicsx.plots import pyplot, time_ms
-from ancm_fenicsx.results import peak_force
-from ancm_fenicsx.rigid_wall import make_rigid_wall_table
-from ancm_fenicsx.sweep import plan, sweep
+from ancm_fenicsx.io.results import peak_force
+from ancm_fenicsx.loads.rigid_wall import make_rigid_wall_table
+from ancm_fenicsx.plots.style import pyplot, time_ms
+from ancm_fenicsx.study.comparison import errors_against
+from ancm_fenicsx.study.limit import probe_series
+from ancm_fenicsx.study.sweep import plan, sweep
 
 REPO = Path(__file__).resolve().parents[1]
 

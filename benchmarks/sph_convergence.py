@@ -3,7 +3,7 @@
 Reads three resolutions of the rigid-wall droplet (tables of ``ancm rigid-wall-table``) and of
 coupled runs (folders of ``ancm run --model sph``), and reports for every metric the value at
 each spacing, the observed order, the Richardson-extrapolated value and the fine-grid GCI
-(:mod:`ancm_fenicsx.convergence`), and each spacing's error against the extrapolated value:
+(:mod:`ancm_fenicsx.study.convergence`), and each spacing's error against the extrapolated value:
 
     python benchmarks/sph_convergence.py \\
         --rigid rw-R0_16.h5 rw-R0_24.h5 rw-R0_32.h5 \\
@@ -26,9 +26,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ancm_fenicsx.convergence import coarsest_converged, convergence_table  # noqa: E402
-from ancm_fenicsx.limit import probe_metric  # noqa: E402
-from ancm_fenicsx.results import load_history, moving_average, trapezoid  # noqa: E402
+from ancm_fenicsx.io.results import load_history, moving_average, trapezoid  # noqa: E402
+from ancm_fenicsx.study.convergence import coarsest_converged, convergence_table  # noqa: E402
+from ancm_fenicsx.study.limit import probe_metric  # noqa: E402
 
 #: the error against a metric's reference below which a spacing counts as converged (issue)
 TOLERANCE = 0.05

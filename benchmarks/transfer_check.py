@@ -27,16 +27,16 @@ import sys
 from pathlib import Path
 
 from ancm_fenicsx.config import load_case
-from ancm_fenicsx.figures import ERROR_METRICS, error_values
-from ancm_fenicsx.limit import (
+from ancm_fenicsx.io.results import RunResult
+from ancm_fenicsx.plots.style import pyplot
+from ancm_fenicsx.study.comparison import ERROR_METRICS, error_values
+from ancm_fenicsx.study.limit import (
     ERROR_TOLERANCE,
     elastic_numbers,
     error_at_elastic_number,
     modulus_at_elastic_number,
 )
-from ancm_fenicsx.plots import pyplot
-from ancm_fenicsx.results import RunResult
-from ancm_fenicsx.sweep import Study
+from ancm_fenicsx.study.study_file import Study
 
 REPO = Path(__file__).resolve().parents[1]
 _PI = "rho_U0^2/E"

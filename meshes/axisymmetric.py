@@ -1,7 +1,7 @@
 """The graded substrate as an axisymmetric (r, z) section, built with gmsh on rank 0.
 
 The block of :mod:`meshes.substrate` becomes a cylinder of radius ``radius_m`` (chosen by the
-case: :func:`ancm_fenicsx.axisymmetric.cylinder_radius_m`) and the same height. The mesh
+case: :func:`ancm_fenicsx.substrate.axisymmetric.cylinder_radius_m`) and the same height. The mesh
 is the half-plane section 0 <= r <= radius_m, 0 <= z <= height_m (mesh coordinates x = r,
 y = z; z points into the substrate, the impact face is z = 0), Q1 quadrilaterals on the same
 lines as the 3D block's quarter model: ``graded_lines`` in r (uniform ``h_top_m`` up to

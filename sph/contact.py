@@ -66,7 +66,9 @@ import numpy.typing as npt
 from numba import njit, prange
 from numba.experimental import structref
 
+from . import threads  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
 from ._structs import StructType, define_struct
+from .parameters import ContactLaw
 
 __all__ = [
     "ContactLaw",
@@ -82,82 +84,6 @@ __all__ = [
     "tangent_eta",
     "tangent_xi",
 ]
-
-
-@dataclass(frozen=True)
-class ContactLaw:
-    """Parameters of the penalty contact law.
-
-    Attributes:
-        distance_m: Contact distance ``d_c`` (m): the force starts when the normal gap drops
-            below it.
-        stiffness_N_m: Penalty stiffness ``k`` per particle (N/m).
-        damping_N_s_m: Normal damping coefficient ``c_n`` (N s/m).
-        depth_m: Deepest penetration below the surface that is still detected (m);
-            default ``4 d_c``.
-    """
-
-    distance_m: float
-    stiffness_N_m: float
-    damping_N_s_m: float = 0.0
-    depth_m: float | None = None
-
-    @property
-    def search_depth_m(self) -> float:
-        """The penetration depth down to which particles are found (m)."""
-        return 4.0 * self.distance_m if self.depth_m is None else float(self.depth_m)
-
-    @classmethod
-    def from_particles(
-        cls,
-        dx_m: float,
-        particle_mass_kg: float,
-        c0_m_s: float,
-        stiffness_factor: float = 1.0,
-        damping_ratio: float = 0.5,
-        distance_m: float | None = None,
-    ) -> ContactLaw:
-        """Default law for particles of spacing ``dx``, mass ``m`` and sound speed ``c0``.
-
-        ``d_c = dx/2``, ``k = kappa m c0^2 / dx^2``, ``c_n = 2 zeta sqrt(k m)``.
-
-        Args:
-            dx_m: Particle spacing (m).
-            particle_mass_kg: Particle mass (kg).
-            c0_m_s: Numerical sound speed (m/s).
-            stiffness_factor: ``kappa`` (dimensionless).
-            damping_ratio: ``zeta`` (dimensionless, 1 = critical for a lone particle).
-            distance_m: Contact distance (m), default ``dx/2``.
-
-        Returns:
-            The :class:`ContactLaw`.
-        """
-        k = stiffness_factor * particle_mass_kg * c0_m_s**2 / dx_m**2
-        c = 2.0 * damping_ratio * math.sqrt(k * particle_mass_kg)
-        d = 0.5 * dx_m if distance_m is None else float(distance_m)
-        return cls(distance_m=d, stiffness_N_m=k, damping_N_s_m=c)
-
-    def stable_time_step_s(self, particle_mass_kg: float) -> float:
-        """Largest step for which the contact oscillator is integrated comfortably.
-
-        ``dt_c = 0.6 (sqrt(1 + zeta^2) - zeta) / omega`` with ``omega = sqrt(k/m)`` and
-        ``zeta = c_n / (2 sqrt(k m))``: 30 % of the velocity-Verlet stability limit
-        ``2 (sqrt(1 + zeta^2) - zeta) / omega`` of a damped oscillator (about 10 steps per
-        contact period for ``zeta = 0``). With the default law (``k = m c0^2/dx^2``,
-        ``zeta = 0.5``) this is ``0.37 dx / c0``, above the acoustic step
-        ``0.25 * 1.3 dx / (c0 + max|v|) <= 0.325 dx / c0``, so the contact never limits.
-
-        Args:
-            particle_mass_kg: The (smallest) particle mass (kg).
-
-        Returns:
-            ``dt_c`` in s (``inf`` for a zero stiffness).
-        """
-        if self.stiffness_N_m <= 0.0:
-            return math.inf
-        omega = math.sqrt(self.stiffness_N_m / particle_mass_kg)
-        zeta = self.damping_N_s_m / (2.0 * math.sqrt(self.stiffness_N_m * particle_mass_kg))
-        return 0.6 * (math.sqrt(1.0 + zeta * zeta) - zeta) / omega
 
 
 @dataclass

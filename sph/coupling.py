@@ -36,7 +36,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .contact import ContactLaw, ContactResult, QuadBins, build_quad_bins, compute_contact
+from .contact import ContactResult, QuadBins, build_quad_bins, compute_contact
+from .parameters import ContactLaw
 from .solver import DropletSolver
 
 __all__ = ["SUBSTEPPING", "CouplingStep", "SurfaceCoupling"]

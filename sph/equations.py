@@ -49,6 +49,7 @@ import numpy.typing as npt
 from numba import njit, prange
 from numba.experimental import structref
 
+from . import threads  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
 from ._structs import StructType, define_struct
 from .eos import tait_pressure
 from .kernel import (

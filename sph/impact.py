@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "FORCE_WINDOW_S",
     "EMPIRICAL_PEAK_COEFFICIENT",
     "DNS_PEAK_COEFFICIENT",
     "empirical_peak_force_N",
@@ -122,6 +123,10 @@ def dns_peak_time_s(speed_m_s: float, radius_m: float) -> float:
         The time (s).
     """
     return 2.0 * radius_m / (6.0 * speed_m_s)
+
+
+#: the averaging window of the package's smoothed forces and histories, "0.1 ms-averaged" [s]
+FORCE_WINDOW_S = 1.0e-4
 
 
 def moving_average(

@@ -42,6 +42,8 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit, prange
 
+from . import threads  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
+
 __all__ = [
     "VerletLists",
     "CellList",

@@ -47,6 +47,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit, prange
 
+from . import threads  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
 from .kernel import KERNEL_SUPPORT_RADIUS, wendland_c2_gradient_constant
 from .kernel import wendland_c2_gradient_factor_hoisted as _grad_factor
 from .nnps import VerletLists

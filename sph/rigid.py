@@ -20,9 +20,10 @@ from typing import Any, Callable
 import numpy as np
 import numpy.typing as npt
 
-from .contact import ContactLaw, ContactResult, build_quad_bins, compute_contact, flat_quad_grid
-from .impact import empirical_peak_force_N, moving_average
-from .solver import DropletSolver, SPHParameters
+from .contact import ContactResult, build_quad_bins, compute_contact, flat_quad_grid
+from .impact import FORCE_WINDOW_S, empirical_peak_force_N, moving_average
+from .parameters import ContactLaw, SPHParameters
+from .solver import DropletSolver
 
 __all__ = ["RigidWallResult", "run_rigid_wall", "empirical_peak_force_N"]
 
@@ -125,7 +126,7 @@ class RigidWallResult:
         """
         return moving_average(self.time_s, self.force_N, window_s)
 
-    def smoothed_peak(self, window_s: float = 1e-4) -> tuple[float, float]:
+    def smoothed_peak(self, window_s: float = FORCE_WINDOW_S) -> tuple[float, float]:
         """Peak of :meth:`smoothed_force_N` and its time.
 
         The default window of 0.1 ms is short against the impact time ``R0/U0`` (0.75 ms for
@@ -157,8 +158,8 @@ class RigidWallResult:
             "total_mass_kg": self.total_mass_kg,
             "peak_force_N": self.peak_force_N,
             "peak_time_s": self.peak_time_s,
-            "peak_force_0p1ms_N": self.smoothed_peak(1e-4)[0],
-            "peak_time_0p1ms_s": self.smoothed_peak(1e-4)[1],
+            "peak_force_0p1ms_N": self.smoothed_peak()[0],
+            "peak_time_0p1ms_s": self.smoothed_peak()[1],
             "impulse_N_s": self.impulse_N_s,
             "momentum_lost_kg_m_s": self.momentum_lost_kg_m_s,
             "momentum_balance_error": self.momentum_balance_error,
@@ -209,7 +210,11 @@ def _rigid_wall_parameters(
     values = dict(overrides)
     if dx_m is not None:
         values["dx_m"] = dx_m
-    return replace(params or SPHParameters(), **values)
+    base = params or SPHParameters()
+    if values and base.is_resolved:  # the contact law follows the changed spacing and c0
+        derived = {"contact_distance_m": None, "contact_stiffness_N_m": None}
+        values = {**derived, **values}
+    return replace(base, **values)
 
 
 def run_rigid_wall(
@@ -292,7 +297,6 @@ def _result(
     """The :class:`RigidWallResult` of the recorded histories."""
     fv = np.array(hist.force_N)
     dx = solver.dx_m
-    gap0 = dx  # make_droplet default gap
     return RigidWallResult(
         time_s=np.array(hist.time_s),
         force_N=fv[:, 2].copy(),
@@ -313,7 +317,7 @@ def _result(
         c0_m_s=solver.c0_m_s,
         dx_m=dx,
         total_mass_kg=solver.total_mass_kg(),
-        impact_time_s=(gap0 - 0.5 * dx) / speed_m_s,
+        impact_time_s=solver.params.first_contact_time_s(speed_m_s),
         gravity_m_s2=solver.params.gravity_m_s2,
         params=solver.params,
         contact_law=solver.contact_law,

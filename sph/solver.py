@@ -23,15 +23,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from .contact import ContactLaw
 from .diagnostics import kinetic_energy, largest_norm, momentum
-from .droplet import DISTRIBUTIONS, ParticleSet, make_droplet, make_packed_droplet
+from .droplet import ParticleSet, make_droplet, make_packed_droplet
 from .eos import tait_pressure
 from .equations import (
     RECORD_WIDTH,
@@ -49,6 +48,7 @@ from .equations import (
 from .integrator import add_external_force, drift, kick, permute, update_density
 from .kernel import KERNEL_SUPPORT_RADIUS
 from .nnps import VerletLists
+from .parameters import SPHParameters
 
 __all__ = ["SPHParameters", "DropletSolver", "ExternalForce"]
 
@@ -57,134 +57,6 @@ __all__ = ["SPHParameters", "DropletSolver", "ExternalForce"]
 ExternalForce = Callable[
     [npt.NDArray[np.float64], npt.NDArray[np.float64]], npt.NDArray[np.float64]
 ]
-
-
-@dataclass(frozen=True)
-class SPHParameters:
-    """Numerical parameters of the SPH droplet (the ``[sph]`` section of a case file).
-
-    ``None`` means "derive the default" in :meth:`resolve`.
-
-    Attributes:
-        dx_m: Particle spacing (m); default ``R0 / 24``.
-        sound_speed_m_s: Numerical sound speed ``c0`` (m/s); default
-            ``10 * max_speed_factor * U0``.
-        max_speed_factor: Largest expected flow speed in units of ``U0`` (the spreading
-            lamella is faster than the droplet); default 2, so ``c0 = 20 U0`` and density
-            fluctuations ``~ (U_max / c0)^2 = 1 %``.
-        smoothing_ratio: ``h / dx`` (Wendland C2 support ``2h``); default 1.3.
-        delta: delta-SPH (Molteni & Colagrossi) coefficient; default 0.1.
-        cfl: Acoustic Courant number; default 0.25.
-        artificial_viscosity_alpha: Monaghan artificial viscosity ``alpha``; 0 = off.
-        contact_distance_m: Contact distance ``d_c`` (m); default ``dx / 2``.
-        contact_stiffness_N_m: Penalty stiffness ``k`` (N/m); default
-            ``contact_stiffness_factor * m c0^2 / dx^2``.
-        contact_stiffness_factor: ``kappa`` in the default stiffness; default 1.
-        contact_damping_ratio: ``zeta``; damping ``c_n = 2 zeta sqrt(k m)``; default 0.5.
-        gravity_m_s2: Body acceleration along ``+z`` (towards the substrate), default 0.
-        neighbour_skin_ratio: Verlet-list skin in units of ``h`` (performance only: the
-            lists are rebuilt when two particles together have moved by the skin);
-            default 0.3.
-        distribution: Initial particles of :meth:`DropletSolver.from_droplet`, one of
-            :data:`sph.droplet.DISTRIBUTIONS`: ``"lattice"`` (a cubic lattice cut to the
-            sphere) or ``"packed"`` (relaxed concentric shells, :mod:`sph.packing`).
-    """
-
-    dx_m: float | None = None
-    sound_speed_m_s: float | None = None
-    max_speed_factor: float = 2.0
-    smoothing_ratio: float = 1.3
-    delta: float = 0.1
-    cfl: float = 0.25
-    artificial_viscosity_alpha: float = 0.0
-    contact_distance_m: float | None = None
-    contact_stiffness_N_m: float | None = None
-    contact_stiffness_factor: float = 1.0
-    contact_damping_ratio: float = 0.5
-    gravity_m_s2: float = 0.0
-    neighbour_skin_ratio: float = 0.3
-    distribution: str = "lattice"
-
-    def __post_init__(self) -> None:
-        if self.distribution not in DISTRIBUTIONS:
-            raise ValueError(
-                f"distribution must be one of {', '.join(DISTRIBUTIONS)} "
-                f"(got {self.distribution!r})"
-            )
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any] | None) -> SPHParameters:
-        """Build from a mapping (e.g. the parsed ``[sph]`` table); unknown keys are errors.
-
-        Args:
-            values: Mapping of field names to values (``None`` or empty = all defaults).
-
-        Returns:
-            The parameters.
-        """
-        values = dict(values or {})
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - names)
-        if unknown:
-            raise KeyError(f"unknown [sph] parameter(s): {', '.join(unknown)}")
-        conv = {k: (v if k == "distribution" or v is None else float(v)) for k, v in values.items()}
-        return cls(**conv)
-
-    def resolve(self, radius_m: float, speed_m_s: float, density_kg_m3: float) -> SPHParameters:
-        """Return a copy with every derived default filled in.
-
-        Args:
-            radius_m: Droplet radius ``R0`` (m).
-            speed_m_s: Impact speed ``U0`` (m/s).
-            density_kg_m3: Liquid density ``rho0`` (kg/m^3).
-
-        Returns:
-            Parameters with no ``None`` left.
-        """
-        dx = self.dx_m if self.dx_m is not None else radius_m / 24.0
-        c0 = (
-            self.sound_speed_m_s
-            if self.sound_speed_m_s is not None
-            else 10.0 * self.max_speed_factor * abs(speed_m_s)
-        )
-        if dx <= 0.0 or c0 <= 0.0:
-            raise ValueError("dx_m and sound_speed_m_s must be positive")
-        mass = density_kg_m3 * dx**3
-        law = ContactLaw.from_particles(
-            dx,
-            mass,
-            c0,
-            self.contact_stiffness_factor,
-            self.contact_damping_ratio,
-            self.contact_distance_m,
-        )
-        k = (
-            self.contact_stiffness_N_m
-            if self.contact_stiffness_N_m is not None
-            else (law.stiffness_N_m)
-        )
-        return replace(
-            self,
-            dx_m=float(dx),
-            sound_speed_m_s=float(c0),
-            contact_distance_m=float(law.distance_m),
-            contact_stiffness_N_m=float(k),
-        )
-
-    def contact_law(self, particle_mass_kg: float) -> ContactLaw:
-        """The :class:`ContactLaw` of resolved parameters for particles of the given mass.
-
-        Args:
-            particle_mass_kg: Particle mass (kg).
-
-        Returns:
-            The law (``c_n = 2 zeta sqrt(k m)``).
-        """
-        if self.contact_distance_m is None or self.contact_stiffness_N_m is None:
-            raise ValueError("resolve() the parameters first")
-        k = float(self.contact_stiffness_N_m)
-        c = 2.0 * self.contact_damping_ratio * math.sqrt(k * particle_mass_kg)
-        return ContactLaw(float(self.contact_distance_m), k, c)
 
 
 class DropletSolver:
@@ -298,7 +170,9 @@ class DropletSolver:
         Returns:
             The solver.
         """
-        p = (params or SPHParameters()).resolve(radius_m, speed_m_s, density_kg_m3)
+        p = params or SPHParameters()
+        if not p.is_resolved:  # (a case's parameters come resolved: sph.parameters)
+            p = p.resolve(radius_m, speed_m_s, density_kg_m3)
         assert p.dx_m is not None
         if p.distribution == "packed":
             particles = make_packed_droplet(

@@ -44,3 +44,7 @@ def use_all_cores() -> int:
     except (AttributeError, OSError):  # pragma: no cover - platform without affinity
         pass
     return default_threads()
+
+
+# every module with a parallel loop imports this one: the pool is sized once, before its first use
+default_threads()

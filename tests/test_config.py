@@ -304,7 +304,7 @@ def test_relative_table_path_without_a_file_is_against_the_current_folder(tmp_pa
 
 
 def test_the_derived_sound_speed_is_the_sph_solvers(case1):
-    from sph.solver import SPHParameters
+    from sph.parameters import SPHParameters
 
     for dx in (0.0, 1e-4):
         case = case1.with_overrides({"sph.dx_m": dx, "sph.sound_speed_m_s": 0.0})
@@ -313,7 +313,7 @@ def test_the_derived_sound_speed_is_the_sph_solvers(case1):
 
 
 def test_the_default_contact_damping_is_the_sph_solvers(case1):
-    from sph.solver import SPHParameters
+    from sph.parameters import SPHParameters
 
     assert case1.sph.contact_damping_ratio == SPHParameters().contact_damping_ratio == 0.5
 

@@ -7,4 +7,4 @@ bash tools/install.sh
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 mpirun --allow-run-as-root -n 2 .venv/bin/python cases/run_case.py cases/case1.toml \
   --model ancm --out results/case1-ancm "$@"
-.venv/bin/python -m ancm_fenicsx.plots results/case1-ancm
+.venv/bin/ancm plot results/case1-ancm

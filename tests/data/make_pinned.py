@@ -61,8 +61,8 @@ EXTRA = {"ancm": (), "ancm-ga": ("load/impulse",), "sph": ("droplet/momentum_z",
 def main(path: str) -> None:
     from ancm_fenicsx.ancm import run_ancm
 
-    from ancm_fenicsx.geometry_aware import run_ancm_ga
-    from ancm_fenicsx.sph_coupled import run_sph
+    from ancm_fenicsx.models.geometry_aware import run_ancm_ga
+    from ancm_fenicsx.models.sph_droplet import run_sph
 
     comm = MPI.COMM_WORLD
     runners = {"ancm": run_ancm, "ancm-ga": run_ancm_ga, "sph": run_sph}

@@ -1,0 +1,19 @@
+"""The models: what each adds to the substrate (a loading), in one registry.
+
+======================= ==================================================================
+module                  responsibility
+======================= ==================================================================
+``base``                the :class:`Loading` protocol, :class:`BaseLoading`, the context
+``registry``            :data:`MODELS`: name -> :class:`Model` (loaded on first use)
+``face_load``           ``ancm`` and ``ancm-rw``: a pressure on the undeformed face
+``geometry_aware``      ``ancm-ga``: the analytical load on the deformed face
+``sph_droplet``         ``sph``: the SPH droplet coupled two-way to the substrate
+======================= ==================================================================
+
+Imported here: the names of ``registry``; the other modules (``base``, ``face_load``,
+``geometry_aware``, ``sph_droplet``) load dolfinx and are imported by their path.
+"""
+
+from ancm_fenicsx.models.registry import MODELS, Model, register
+
+__all__ = ["MODELS", "Model", "register"]

@@ -1,0 +1,110 @@
+"""The three-grid estimate against Celik et al. (2008)'s worked example and exact sequences."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from ancm_fenicsx.study.convergence import (
+    SAFETY_FACTOR,
+    coarsest_converged,
+    convergence_table,
+    grid_convergence,
+    reference_value,
+)
+
+
+def test_celik_et_al_2008_table_1_is_reproduced():
+    # J. Fluids Eng. 130 (2008) 078001, Table 1, phi = reattachment length: N = 18000, 8000,
+    # 4500 cells of a 2D grid (h ~ N^-1/2, r21 = 1.5, r32 = 1.333); published to their digits:
+    # p = 1.53, phi_ext = 6.1685, e_ext^21 = 1.7 %, GCI_fine^21 = 2.2 %
+    h = [(1 / n) ** 0.5 for n in (18000, 8000, 4500)]
+    r = grid_convergence(h, [6.063, 5.972, 5.863])
+    assert r.kind == "monotonic"
+    assert r.order == pytest.approx(1.53, abs=0.005)
+    assert r.extrapolated == pytest.approx(6.1685, abs=5e-5)
+    assert r.relative_error[0] == pytest.approx(0.017, abs=5e-4)
+    assert r.gci_fine == pytest.approx(0.022, abs=5e-4)
+
+
+@pytest.mark.parametrize("p", [1.0, 2.0, 3.5])
+@pytest.mark.parametrize("h", [(1.0, 2.0, 4.0), (1 / 32, 1 / 24, 1 / 16)])
+def test_an_exact_power_law_gives_its_order_and_limit(p, h):
+    f0, c = 0.0235, -0.7  # f = f0 + c h^p exactly
+    r = grid_convergence(h, [f0 + c * x**p for x in h])
+    assert r.order == pytest.approx(p, rel=1e-9)
+    assert r.extrapolated == pytest.approx(f0, rel=1e-9)
+    # with exact data the GCI is the safety factor times the fine grid's true error
+    f1 = f0 + c * h[0] ** p
+    assert r.gci_fine == pytest.approx(SAFETY_FACTOR * abs(f1 - f0) / abs(f1), rel=1e-8)
+
+
+def test_oscillatory_and_exact_sequences_are_labelled_not_extrapolated():
+    r = grid_convergence([1, 2, 4], [1.0, 1.1, 0.95])
+    assert r.kind == "oscillatory" and math.isnan(r.order) and math.isnan(r.extrapolated)
+    r = grid_convergence([1, 2, 4], [1.0, 1.0, 1.2])
+    assert r.kind == "exact" and r.extrapolated == 1.0 and r.gci_fine == 0.0
+
+
+@pytest.mark.parametrize("h", [(2, 1, 4), (1, 1, 2), (0, 1, 2), (1, 2)])
+def test_grids_must_be_three_and_refined(h):
+    with pytest.raises(ValueError):
+        grid_convergence(h, [1.0, 2.0, 3.0][: len(h)])
+
+
+def test_convergence_table_of_a_second_order_series():
+    # f = 1 + h^2 on four grids given coarsest first: sorted finest first, p = 2, f_ext = 1
+    h = [0.8, 0.4, 0.2, 0.1]
+    table = convergence_table(h, [{"f": 1 + x * x, "g": 2.0} for x in h], size_key="dx_m")
+    f = table["f"]
+    assert f["dx_m"] == [0.1, 0.2, 0.4, 0.8] and f["values"][0] == 1.01
+    assert f["kind"] == "monotonic"
+    assert f["order"] == pytest.approx(2.0, rel=1e-9)
+    assert f["extrapolated"] == pytest.approx(1.0, rel=1e-12)
+    assert table["g"]["kind"] == "exact"
+
+
+# ------------------------------------------------------------------ choosing the resolution
+DX = [1.5e-3 / 16, 1.5e-3 / 24, 1.5e-3 / 32]
+
+
+def _table(**metrics):
+    return convergence_table(DX, [{k: v[i] for k, v in metrics.items()} for i in range(3)], "dx_m")
+
+
+@pytest.mark.parametrize("coarse_error, chosen", [(0.06, DX[1]), (0.04, DX[0])])
+def test_the_coarsest_spacing_within_tolerance_of_the_richardson_value(coarse_error, chosen):
+    # f = 1 + C dx^2 exactly: the extrapolation is 1 and the errors are C dx^2; with 6 % at
+    # R0/16 the error at R0/24 is 6 % x (16/24)^2 = 2.7 %: R0/24 is the coarsest within 5 %
+    C = coarse_error / DX[0] ** 2
+    t = _table(f=[1.0 + C * dx**2 for dx in DX])
+    choice = coarsest_converged({"run": t}, 0.05)
+    assert choice["dx_m"] == pytest.approx(chosen) and choice["every_metric_converged"]
+    assert choice["per_metric"]["run:f"]["errors"][-1] == pytest.approx(coarse_error, rel=1e-9)
+
+
+def test_a_magnitude_extrapolated_below_zero_is_not_converged():
+    # case 3's initial elevation at r = 1 mm (R0/16, 24, 32 in um): order 0.49, limit < 0
+    t = _table(elevation=[48.0, 38.2, 30.4], peak=[0.02122, 0.02165, 0.02172])
+    ref, why = reference_value(t["elevation"], 0.05)
+    assert ref is None and "asymptotic" in why
+    choice = coarsest_converged({"case3": t}, 0.05)
+    assert set(choice["unconverged"]) == {"case3:elevation"}
+    assert not choice["every_metric_converged"] and choice["dx_m"] == pytest.approx(DX[0])
+
+
+@pytest.mark.parametrize("values, converged", [([1.02, 0.99, 1.0], True), ([1.2, 0.9, 1.0], False)])
+def test_an_oscillating_metric_is_judged_by_its_half_range(values, converged):
+    # coarsest first in `values`: half ranges 1.5 % and 15 % of the finest
+    t = _table(f=values)
+    ref, _ = reference_value(t["f"], 0.05)
+    assert (ref == 1.0) if converged else (ref is None)
+    choice = coarsest_converged({"run": t}, 0.05)
+    assert choice["every_metric_converged"] is converged
+
+
+def test_skipped_metrics_do_not_select():
+    t = _table(f=[1.0 + 0.04 * (dx / DX[0]) ** 2 for dx in DX], time=[1.0, 0.5, 2.0])
+    choice = coarsest_converged({"run": t}, 0.05, skip=("time",))
+    assert choice["every_metric_converged"] and choice["dx_m"] == pytest.approx(DX[0])
