@@ -59,7 +59,129 @@ ExternalForce = Callable[
 ]
 
 
-class DropletSolver:
+class _DropletDiagnostics:
+    """Sizes and whole-droplet diagnostics of a :class:`DropletSolver` (a part of it)."""
+
+    @property
+    def n_particles(self) -> int:
+        """Number of particles."""
+        return int(self.x_m.shape[0])
+
+    @property
+    def dx_m(self) -> float:
+        """Particle spacing (m)."""
+        assert self.params.dx_m is not None
+        return float(self.params.dx_m)
+
+    @property
+    def h_m(self) -> float:
+        """Smoothing length ``h = smoothing_ratio * dx`` (m)."""
+        return self.params.smoothing_ratio * self.dx_m
+
+    @property
+    def c0_m_s(self) -> float:
+        """Numerical sound speed ``c0`` (m/s)."""
+        assert self.params.sound_speed_m_s is not None
+        return float(self.params.sound_speed_m_s)
+
+    @property
+    def n_neighbour_builds(self) -> int:
+        """Number of neighbour-list builds so far (one at construction)."""
+        return self._lists.n_builds
+
+    @property
+    def mean_list_length(self) -> float:
+        """Mean length of the Verlet lists (neighbours within ``2h`` plus the skin)."""
+        return float(self._lists.count.mean())
+
+    def pressure_Pa(self) -> npt.NDArray[np.float64]:
+        """Tait pressure of every particle (Pa), shape (N,)."""
+        return pressures(self.rho_kg_m3, self.rho0_kg_m3, self.c0_m_s)
+
+    def momentum_kg_m_s(self) -> npt.NDArray[np.float64]:
+        """Total linear momentum ``sum m v`` (kg m/s), shape (3,)."""
+        return momentum(self.mass_kg, self.v_m_s)
+
+    def kinetic_energy_J(self) -> float:
+        """Total kinetic energy ``sum m |v|^2 / 2`` (J)."""
+        return kinetic_energy(self.mass_kg, self.v_m_s)
+
+    def max_pressure_Pa(self) -> float:
+        """Largest particle pressure (Pa): the Tait pressure of the largest density."""
+        return float(tait_pressure(float(self.rho_kg_m3.max()), self.rho0_kg_m3, self.c0_m_s))
+
+    def max_speed_m_s(self) -> float:
+        """Largest particle speed (m/s)."""
+        return largest_norm(self.v_m_s)
+
+    def total_mass_kg(self) -> float:
+        """Total mass (kg)."""
+        return float(self.mass_kg.sum())
+
+    def summary(self) -> dict[str, Any]:
+        """Parameters and derived quantities as a plain dict (for logs and reports)."""
+        law = self.contact_law
+        return {
+            "n_particles": self.n_particles,
+            "total_mass_kg": self.total_mass_kg(),
+            "h_m": self.h_m,
+            "c0_m_s": self.c0_m_s,
+            "contact_distance_m": law.distance_m,
+            "contact_stiffness_N_m": law.stiffness_N_m,
+            "contact_damping_N_s_m": law.damping_N_s_m,
+            "time_step_limits_s": self.time_step_limits_s(),
+            "max_speed_m_s": self.max_speed_m_s(),
+            "mach": self.max_speed_m_s() / self.c0_m_s,
+            "params": asdict(self.params),
+        }
+
+
+class _DropletCheckpoints:
+    """Checkpoint and restore of a :class:`DropletSolver`'s state (a part of it): the
+    particle arrays in their storage order, the clock and the Verlet lists' build."""
+
+    _STATE_ARRAYS = (
+        "x_m",
+        "v_m_s",
+        "rho_kg_m3",
+        "mass_kg",
+        "acc_m_s2",
+        "drho_kg_m3_s",
+        "external_force_N",
+        "particle_id",
+    )
+
+    def checkpoint_state(self) -> dict[str, npt.NDArray[Any]]:
+        """Everything the next step reads: the particle arrays in their storage order, the
+        clock and the Verlet lists' build (:meth:`restore_state` continues bit for bit)."""
+        state = {name: getattr(self, name).copy() for name in self._STATE_ARRAYS}
+        state["clock"] = np.array([self.time_s, self.n_steps, float(self._have_rates)])
+        state.update({f"lists/{k}": v for k, v in self._lists.checkpoint_state().items()})
+        return state
+
+    def restore_state(self, saved: Mapping[str, npt.NDArray[Any]]) -> None:
+        """Continue from a :meth:`checkpoint_state` of a droplet with the same particles.
+
+        Raises:
+            ValueError: the saved droplet has another number of particles.
+        """
+        if saved["x_m"].shape != self.x_m.shape:
+            raise ValueError(
+                f"the checkpoint's droplet has {saved['x_m'].shape[0]} particles, this one "
+                f"{self.n_particles}"
+            )
+        for name in self._STATE_ARRAYS:
+            getattr(self, name)[...] = saved[name]
+        t, n, have = (float(v) for v in saved["clock"])
+        self.time_s, self.n_steps, self._have_rates = t, int(n), bool(have)
+        self._lists.restore_state(
+            {k.removeprefix("lists/"): v for k, v in saved.items() if k.startswith("lists/")}
+        )
+        self._pairs_fresh = False  # the next drift moves the particles anyway
+        self._sync_list_views()
+
+
+class DropletSolver(_DropletDiagnostics, _DropletCheckpoints):
     """Weakly-compressible SPH state and time stepping for a liquid body.
 
     Storage order. The per-particle arrays are stored in the cell order of the last
@@ -182,39 +304,6 @@ class DropletSolver:
             particles = make_droplet(radius_m, p.dx_m, speed_m_s, density_kg_m3, gap_m)
         return cls(particles, density_kg_m3, kinematic_viscosity_m2_s, p)
 
-    # ------------------------------------------------------------------ properties
-    @property
-    def n_particles(self) -> int:
-        """Number of particles."""
-        return int(self.x_m.shape[0])
-
-    @property
-    def dx_m(self) -> float:
-        """Particle spacing (m)."""
-        assert self.params.dx_m is not None
-        return float(self.params.dx_m)
-
-    @property
-    def h_m(self) -> float:
-        """Smoothing length ``h = smoothing_ratio * dx`` (m)."""
-        return self.params.smoothing_ratio * self.dx_m
-
-    @property
-    def c0_m_s(self) -> float:
-        """Numerical sound speed ``c0`` (m/s)."""
-        assert self.params.sound_speed_m_s is not None
-        return float(self.params.sound_speed_m_s)
-
-    @property
-    def n_neighbour_builds(self) -> int:
-        """Number of neighbour-list builds so far (one at construction)."""
-        return self._lists.n_builds
-
-    @property
-    def mean_list_length(self) -> float:
-        """Mean length of the Verlet lists (neighbours within ``2h`` plus the skin)."""
-        return float(self._lists.count.mean())
-
     def by_id(self, values: npt.NDArray[Any]) -> npt.NDArray[Any]:
         """A per-particle array in the order of the initial particle set (a copy).
 
@@ -227,47 +316,6 @@ class DropletSolver:
         out = np.empty_like(values)
         out[self.particle_id] = values
         return out
-
-    # ------------------------------------------------------------------ restarts
-    _STATE_ARRAYS = (
-        "x_m",
-        "v_m_s",
-        "rho_kg_m3",
-        "mass_kg",
-        "acc_m_s2",
-        "drho_kg_m3_s",
-        "external_force_N",
-        "particle_id",
-    )
-
-    def checkpoint_state(self) -> dict[str, npt.NDArray[Any]]:
-        """Everything the next step reads: the particle arrays in their storage order, the
-        clock and the Verlet lists' build (:meth:`restore_state` continues bit for bit)."""
-        state = {name: getattr(self, name).copy() for name in self._STATE_ARRAYS}
-        state["clock"] = np.array([self.time_s, self.n_steps, float(self._have_rates)])
-        state.update({f"lists/{k}": v for k, v in self._lists.checkpoint_state().items()})
-        return state
-
-    def restore_state(self, saved: Mapping[str, npt.NDArray[Any]]) -> None:
-        """Continue from a :meth:`checkpoint_state` of a droplet with the same particles.
-
-        Raises:
-            ValueError: the saved droplet has another number of particles.
-        """
-        if saved["x_m"].shape != self.x_m.shape:
-            raise ValueError(
-                f"the checkpoint's droplet has {saved['x_m'].shape[0]} particles, this one "
-                f"{self.n_particles}"
-            )
-        for name in self._STATE_ARRAYS:
-            getattr(self, name)[...] = saved[name]
-        t, n, have = (float(v) for v in saved["clock"])
-        self.time_s, self.n_steps, self._have_rates = t, int(n), bool(have)
-        self._lists.restore_state(
-            {k.removeprefix("lists/"): v for k, v in saved.items() if k.startswith("lists/")}
-        )
-        self._pairs_fresh = False  # the next drift moves the particles anyway
-        self._sync_list_views()
 
     def _sync_list_views(self) -> None:
         """After a build: new list views and pair buffers if the list buffer grew."""
@@ -417,45 +465,3 @@ class DropletSolver:
             "contact": self._contact_dt_s,
         }
         return limits
-
-    # ------------------------------------------------------------------ diagnostics
-    def pressure_Pa(self) -> npt.NDArray[np.float64]:
-        """Tait pressure of every particle (Pa), shape (N,)."""
-        return pressures(self.rho_kg_m3, self.rho0_kg_m3, self.c0_m_s)
-
-    def momentum_kg_m_s(self) -> npt.NDArray[np.float64]:
-        """Total linear momentum ``sum m v`` (kg m/s), shape (3,)."""
-        return momentum(self.mass_kg, self.v_m_s)
-
-    def kinetic_energy_J(self) -> float:
-        """Total kinetic energy ``sum m |v|^2 / 2`` (J)."""
-        return kinetic_energy(self.mass_kg, self.v_m_s)
-
-    def max_pressure_Pa(self) -> float:
-        """Largest particle pressure (Pa): the Tait pressure of the largest density."""
-        return float(tait_pressure(float(self.rho_kg_m3.max()), self.rho0_kg_m3, self.c0_m_s))
-
-    def max_speed_m_s(self) -> float:
-        """Largest particle speed (m/s)."""
-        return largest_norm(self.v_m_s)
-
-    def total_mass_kg(self) -> float:
-        """Total mass (kg)."""
-        return float(self.mass_kg.sum())
-
-    def summary(self) -> dict[str, Any]:
-        """Parameters and derived quantities as a plain dict (for logs and reports)."""
-        law = self.contact_law
-        return {
-            "n_particles": self.n_particles,
-            "total_mass_kg": self.total_mass_kg(),
-            "h_m": self.h_m,
-            "c0_m_s": self.c0_m_s,
-            "contact_distance_m": law.distance_m,
-            "contact_stiffness_N_m": law.stiffness_N_m,
-            "contact_damping_N_s_m": law.damping_N_s_m,
-            "time_step_limits_s": self.time_step_limits_s(),
-            "max_speed_m_s": self.max_speed_m_s(),
-            "mach": self.max_speed_m_s() / self.c0_m_s,
-            "params": asdict(self.params),
-        }

@@ -351,7 +351,55 @@ def _probe_values(u, dofs, weights, out):  # pragma: no cover - numba
         out[i] = s
 
 
-class ExplicitSolver:
+class _StateCheckpoints:
+    """Checkpoint and restore of an explicit solver's state (a part of
+    :class:`ExplicitSolver`): u_n and v_{n-1/2} of this rank's owned nodes, matched by their
+    coordinates on restore, the step index and the work integrals."""
+
+    def checkpoint_state(self) -> dict[str, np.ndarray]:
+        """What :meth:`restore_state` needs to continue from t_n: u_n and v_{n-1/2} of this
+        rank's owned nodes with their coordinates, the step index, the work integrals and the
+        last energy (the same on every rank)."""
+        scalars = [self.step_index, self._w_ext_acc, self._w_abs_acc, self._w_bv_acc]
+        n_nodes = self.n_own // self.bs
+        return {
+            "node_x_m": self._owned_node_x_m(),
+            "u": self.u.reshape(n_nodes, self.bs).copy(),
+            "v": self.v_old.reshape(n_nodes, self.bs).copy(),
+            "scalars": np.array(scalars + [self.state.energy_J, self.dt_s]),
+        }
+
+    def _owned_node_x_m(self) -> np.ndarray:
+        """The coordinates [m] of this rank's owned nodes (tabulated once, at the first call)."""
+        if self._node_x is None:
+            self._node_x = self.V.tabulate_dof_coordinates()[: self.n_own // self.bs].copy()
+        return self._node_x
+
+    def restore_state(self, saved: dict[str, np.ndarray]) -> None:
+        """Continue from the :meth:`checkpoint_state` of the same mesh and time step
+        (collective). The nodes are matched by their coordinates, so the restarted run may be
+        partitioned differently (the parallel partitioner is not deterministic).
+
+        Raises:
+            ValueError: a node of this rank is not in the checkpoint, or another time step.
+        """
+        step, w_ext, w_abs, w_bv, energy, dt = (float(x) for x in saved["scalars"])
+        x_all = np.concatenate(self.comm.allgather(saved["node_x_m"]))
+        uv_all = np.concatenate(self.comm.allgather(np.hstack([saved["u"], saved["v"]])))
+        if dt != self.dt_s:
+            raise ValueError(f"the checkpoint's time step {dt!r} s is not this run's {self.dt_s!r}")
+        rows = _matching_rows(x_all, self._owned_node_x_m(), self.n_dofs_global // self.bs)
+        self.u[:] = uv_all[rows, : self.bs].ravel()
+        self.v_old[:] = uv_all[rows, self.bs :].ravel()
+        self.u_fn.x.scatter_forward()
+        self.step_index = int(step)
+        self.t_s = self.step_index * self.dt_s
+        self._w_ext_acc, self._w_abs_acc, self._w_bv_acc = w_ext, w_abs, w_bv
+        st = self.state
+        st.t_s, st.v_owned, st.energy_J = self.t_s, self.v_old, energy
+
+
+class ExplicitSolver(_StateCheckpoints):
     """Central-difference elastodynamics of the substrate under a nodal force.
 
     Collective: construct and call :meth:`step` on every rank of the mesh's communicator.
@@ -501,33 +549,11 @@ class ExplicitSolver:
 
     def _stable_step(self, max_iterations: int = 200, rtol: float = 1e-4) -> StableStep:
         """Largest eigenvalue of M^-1 K on the free dofs: power iteration and Gershgorin."""
-        comm = self.comm
-        xyz = self.V.tabulate_dof_coordinates()[: self.V.dofmap.index_map.size_local]
-        # a partition-independent pseudo-random start vector, a function of the coordinates
-        scale = 1.0 / max(self.h_min_m, 1e-300)
-        seed = (xyz[:, :, None] * scale * np.array([12.9898, 78.233, 37.719])[:, None]).sum(1)
-        seed = seed + np.arange(self.bs)[None, :] * 4.1414
-        x = self.u_fn.x.array  # use the (zero) displacement as scratch, restored below
-        x[: self.n_own] = (np.sin(seed.ravel()) * 43758.5453) % 1.0 - 0.5
-        x[: self.n_own] *= self.free
-        lam, lam_old, iterations = 0.0, -1.0, 0
-        while iterations < max_iterations:
-            iterations += 1
-            self.u_fn.x.scatter_forward()
-            self.op.apply()
-            num = comm.allreduce(float(self.u @ self.Ku), MPI.SUM)
-            den = comm.allreduce(float(self.u @ (self.m * self.u)), MPI.SUM)
-            lam = num / den
-            np.divide(self.Ku, self.m, out=self.u)
-            self.u *= self.free
-            norm = math.sqrt(comm.allreduce(float(self.u @ self.u), MPI.SUM))
-            self.u /= norm
-            if abs(lam - lam_old) < rtol * lam:
-                break
-            lam_old = lam
-        x[:] = 0.0
+        lam, iterations = _largest_eigenvalue(self, max_iterations, rtol)
         row_abs = self.op.row_abs_sum_bound()
-        bound = comm.allreduce(float(np.max(row_abs / self.m * self.free, initial=0.0)), MPI.MAX)
+        bound = self.comm.allreduce(
+            float(np.max(row_abs / self.m * self.free, initial=0.0)), MPI.MAX
+        )
         h = self.h_min_m
         return StableStep(
             h_min_m=h,
@@ -575,54 +601,6 @@ class ExplicitSolver:
         self._w_ext_acc = self._w_abs_acc = self._w_bv_acc = 0.0
         st = self.state
         st.t_s, st.v_owned, st.energy_J = 0.0, self.v_old, 0.0
-
-    def checkpoint_state(self) -> dict[str, np.ndarray]:
-        """What :meth:`restore_state` needs to continue from t_n: u_n and v_{n-1/2} of this
-        rank's owned nodes with their coordinates, the step index, the work integrals and the
-        last energy (the same on every rank)."""
-        scalars = [self.step_index, self._w_ext_acc, self._w_abs_acc, self._w_bv_acc]
-        n_nodes = self.n_own // self.bs
-        return {
-            "node_x_m": self._owned_node_x_m(),
-            "u": self.u.reshape(n_nodes, self.bs).copy(),
-            "v": self.v_old.reshape(n_nodes, self.bs).copy(),
-            "scalars": np.array(scalars + [self.state.energy_J, self.dt_s]),
-        }
-
-    def _owned_node_x_m(self) -> np.ndarray:
-        """The coordinates [m] of this rank's owned nodes (tabulated once, at the first call)."""
-        if self._node_x is None:
-            self._node_x = self.V.tabulate_dof_coordinates()[: self.n_own // self.bs].copy()
-        return self._node_x
-
-    def restore_state(self, saved: dict[str, np.ndarray]) -> None:
-        """Continue from the :meth:`checkpoint_state` of the same mesh and time step
-        (collective). The nodes are matched by their coordinates, so the restarted run may be
-        partitioned differently (the parallel partitioner is not deterministic).
-
-        Raises:
-            ValueError: a node of this rank is not in the checkpoint, or another time step.
-        """
-        step, w_ext, w_abs, w_bv, energy, dt = (float(x) for x in saved["scalars"])
-        x_all = np.concatenate(self.comm.allgather(saved["node_x_m"]))
-        uv_all = np.concatenate(self.comm.allgather(np.hstack([saved["u"], saved["v"]])))
-        if dt != self.dt_s:
-            raise ValueError(f"the checkpoint's time step {dt!r} s is not this run's {self.dt_s!r}")
-        mine = self._owned_node_x_m()
-        key_all, key_mine = _row_keys(x_all), _row_keys(mine)
-        order = np.argsort(key_all)
-        pos = np.minimum(np.searchsorted(key_all[order], key_mine), key_all.size - 1)
-        rows = order[pos]
-        if key_all.size != self.n_dofs_global // self.bs or np.any(key_all[rows] != key_mine):
-            raise ValueError("the checkpoint holds another mesh")
-        self.u[:] = uv_all[rows, : self.bs].ravel()
-        self.v_old[:] = uv_all[rows, self.bs :].ravel()
-        self.u_fn.x.scatter_forward()
-        self.step_index = int(step)
-        self.t_s = self.step_index * self.dt_s
-        self._w_ext_acc, self._w_abs_acc, self._w_bv_acc = w_ext, w_abs, w_bv
-        st = self.state
-        st.t_s, st.v_owned, st.energy_J = self.t_s, self.v_old, energy
 
     def _internal_forces(self) -> None:
         """K u_n into ``self.Ku`` and the bulk-viscous force of v_{n-1/2} into ``self.f_bv``."""
@@ -691,3 +669,47 @@ class ExplicitSolver:
         self._w_bv_acc += 0.5 * dt * (g1 + g2)
         self.probe_uz[:] = g[13:]
         return diag
+
+
+def _largest_eigenvalue(solver: ExplicitSolver, max_iterations: int, rtol: float):
+    """The largest eigenvalue of M^-1 K on the solver's free dofs by power iteration, and the
+    iterations it took (collective). The start vector is a partition-independent
+    pseudo-random function of the dof coordinates; the solver's (zero) displacement serves
+    as scratch and is zero again on return."""
+    comm = solver.comm
+    xyz = solver.V.tabulate_dof_coordinates()[: solver.V.dofmap.index_map.size_local]
+    scale = 1.0 / max(solver.h_min_m, 1e-300)
+    seed = (xyz[:, :, None] * scale * np.array([12.9898, 78.233, 37.719])[:, None]).sum(1)
+    seed = seed + np.arange(solver.bs)[None, :] * 4.1414
+    x, u, Ku, m = solver.u_fn.x.array, solver.u, solver.Ku, solver.m
+    x[: solver.n_own] = (np.sin(seed.ravel()) * 43758.5453) % 1.0 - 0.5
+    x[: solver.n_own] *= solver.free
+    lam, lam_old, iterations = 0.0, -1.0, 0
+    while iterations < max_iterations:
+        iterations += 1
+        solver.u_fn.x.scatter_forward()
+        solver.op.apply()
+        num = comm.allreduce(float(u @ Ku), MPI.SUM)
+        den = comm.allreduce(float(u @ (m * u)), MPI.SUM)
+        lam = num / den
+        np.divide(Ku, m, out=u)
+        u *= solver.free
+        norm = math.sqrt(comm.allreduce(float(u @ u), MPI.SUM))
+        u /= norm
+        if abs(lam - lam_old) < rtol * lam:
+            break
+        lam_old = lam
+    x[:] = 0.0
+    return lam, iterations
+
+
+def _matching_rows(x_all: np.ndarray, mine: np.ndarray, n_nodes_global: int) -> np.ndarray:
+    """The rows of a checkpoint's node coordinates ``x_all`` that are this rank's nodes
+    ``mine``, matched by coordinates (ValueError if the checkpoint holds another mesh)."""
+    key_all, key_mine = _row_keys(x_all), _row_keys(mine)
+    order = np.argsort(key_all)
+    pos = np.minimum(np.searchsorted(key_all[order], key_mine), key_all.size - 1)
+    rows = order[pos]
+    if key_all.size != n_nodes_global or np.any(key_all[rows] != key_mine):
+        raise ValueError("the checkpoint holds another mesh")
+    return rows
