@@ -7,14 +7,15 @@
 Runs every case with ``ancm`` on the axisymmetric substrate at each face element size h
 (``h_bottom_m = 1.6 h``, the paper's 200/125, capped at R0/4 = 375 um, the case check's
 limit, so the 250 um grid's bottom is 375 um), with the automatic step (0.9 x the stable
-limit), and reports for every run: each probe's largest depression and its time, the paper's
-initial elevation at r = 1 mm and the centre oscillation (amplitude and period, below); for
-the three finest grids the observed order, the Richardson-extrapolated value and the
-fine-grid GCI (:mod:`ancm_fenicsx.study.convergence`). Finished runs in ``--out`` are reused.
+limit), through the sweep API (``plan`` + ``sweep``: finished runs of the same spec in
+``--out`` are reused), and reports for every run: its wall time, each probe's largest depression
+and its time, the paper's initial elevation at r = 1 mm and the centre oscillation (amplitude
+and period, below); for the three finest grids the observed order, the Richardson-extrapolated
+value and the fine-grid GCI (:mod:`ancm_fenicsx.study.convergence`).
 
-The centre oscillation: u_z(r = 0) less its 0.3 ms moving average, over 0.6-1.2 ms (while the
-load acts); amplitude = half its peak-to-peak, period = twice the mean spacing of its zero
-crossings.
+The centre oscillation: u_z(r = 0) less its 0.3 ms moving average (the package's
+:func:`~ancm_fenicsx.io.results.moving_average`), over 0.6-1.2 ms (while the load acts);
+amplitude = half its peak-to-peak, period = twice the mean spacing of its zero crossings.
 
 ``--three-d DIR ...``: 3D runs of case 1 with ``ancm`` (e.g. ``tools/run-reference.sh``'s
 ``results/case1-ancm``), each compared with the axisymmetric run at its face element size: the
@@ -27,16 +28,23 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from ancm_fenicsx.io.results import (
+    FORCE_WINDOW_S,
+    RunResult,
+    load_history,
+    moving_average,
+    peak_force,
+)
+from ancm_fenicsx.study.convergence import convergence_table
+from ancm_fenicsx.study.limit import initial_elevation, max_depression, probe_series
 
-from ancm_fenicsx.io.results import load_history, moving_average  # noqa: E402
-from ancm_fenicsx.study.convergence import convergence_table  # noqa: E402
-from ancm_fenicsx.study.limit import initial_elevation, max_depression, probe_series  # noqa: E402
+if TYPE_CHECKING:  # the sweep's modules load dolfinx: imported where a run is planned
+    from ancm_fenicsx.study.spec import RunSpec
 
 REPO = Path(__file__).resolve().parents[1]
 PROBES_M = (0.5e-3, 1.0e-3, 1.5e-3, 2.0e-3)
@@ -44,34 +52,44 @@ PROBES_M = (0.5e-3, 1.0e-3, 1.5e-3, 2.0e-3)
 WINDOW_S, AVERAGE_S = (0.6e-3, 1.2e-3), 0.3e-3
 
 
-def run_case(name: str, h_m: float, out: Path, comm) -> Path:
+def plan_case(name: str, h_m: float) -> list[RunSpec]:
     """The axisymmetric ``ancm`` run of cases/NAME.toml at face element size ``h_m``."""
-    from ancm_fenicsx.config import load_case
-    from ancm_fenicsx.runner import run
+    from ancm_fenicsx.study.sweep import plan
 
-    folder = out / f"{name}-h{h_m * 1e6:g}um"
-    summary = folder / "summary.json"
-    done = comm.bcast(summary.exists() and json.loads(summary.read_text())["complete"], root=0)
-    if not done:
-        overrides = [
-            'substrate.geometry="axisymmetric"',
-            f"substrate.h_top_m={h_m!r}",
-            f"substrate.h_bottom_m={min(1.6 * h_m, 375e-6)!r}",
-            "run.dt_s=0",
-            "run.output_times_s=[]",
-        ]
-        case = load_case(REPO / "cases" / f"{name}.toml", overrides)
-        start = time.perf_counter()
-        run(case, "ancm", folder, comm, verbose=False)
+    overrides = {
+        "substrate.geometry": "axisymmetric",
+        "substrate.h_bottom_m": min(1.6 * h_m, 375e-6),
+        "run.dt_s": 0,
+        "run.output_times_s": [],
+    }
+    return plan(
+        REPO / "cases" / f"{name}.toml",
+        vary={"substrate.h_top_m": [h_m]},
+        overrides=overrides,
+        models=["ancm"],
+    )
+
+
+def run_cases(
+    names: list[str], sizes_m: list[float], out: Path, comm
+) -> dict[str, dict[float, RunResult]]:
+    """Every case at every size (one sweep, collective over ``comm``): ``{name: {h: result}}``."""
+    from ancm_fenicsx.study.sweep import sweep
+
+    keys = [(name, h) for name in names for h in sizes_m]
+    specs = [spec for name, h in keys for spec in plan_case(name, h)]
+    results = sweep(specs, out=out, comm=comm, verbose=False)
+    runs: dict[str, dict[float, RunResult]] = {name: {} for name in names}
+    for (name, h), r in zip(keys, results, strict=True):
+        runs[name][h] = r
         if comm.rank == 0:
-            print(f"  {folder.name}: {time.perf_counter() - start:.1f} s", flush=True)
-    return folder
+            print(f"  {r.name}: {r.summary['wall_time_s']:.1f} s", flush=True)
+    return runs
 
 
 def centre_oscillation(t_s: np.ndarray, u_m: np.ndarray) -> tuple[float, float]:
     """(amplitude [m], period [s]) of u less its moving average in :data:`WINDOW_S`."""
-    k = int(round(AVERAGE_S / (t_s[1] - t_s[0]))) | 1
-    residual = u_m - np.convolve(u_m, np.ones(k) / k, mode="same")
+    residual = u_m - moving_average(t_s, u_m, AVERAGE_S)
     inside = (t_s > WINDOW_S[0]) & (t_s < WINDOW_S[1])
     r, t = residual[inside], t_s[inside]
     crossings = t[np.flatnonzero(np.diff(np.sign(r)) != 0)]
@@ -79,9 +97,8 @@ def centre_oscillation(t_s: np.ndarray, u_m: np.ndarray) -> tuple[float, float]:
     return 0.5 * float(np.ptp(r)), period
 
 
-def metrics(folder: Path) -> dict[str, float]:
-    """The convergence metrics of one run (SI units)."""
-    history = load_history(folder)
+def metrics(history: dict) -> dict[str, float]:
+    """The convergence metrics of one run's history (SI units)."""
     t = history["time"]
     out: dict[str, float] = {}
     for r in PROBES_M:
@@ -99,11 +116,11 @@ def _l2(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(b - a) / np.linalg.norm(a))
 
 
-def compare_3d(three_d: Path, axi: Path) -> dict[str, float]:
+def compare_3d(a: dict, b: dict) -> dict[str, float]:
     """Relative L2 differences (on the 3D run's times, to its end) of the probes and the
-    surface force, as recorded and as 0.1 ms moving averages (the package's one smoothing,
-    which removes the grid's shear mode: its period is 0.09 ms at 125 um and shorter below)."""
-    a, b = load_history(three_d), load_history(axi)
+    surface force of the 3D history ``a`` and the axisymmetric ``b``, as recorded and as
+    0.1 ms moving averages (the package's one smoothing, which removes the grid's shear mode:
+    its period is 0.09 ms at 125 um and shorter below)."""
     t = a["time"]
     out = {}
     for name, (ya, yb) in {
@@ -113,12 +130,11 @@ def compare_3d(three_d: Path, axi: Path) -> dict[str, float]:
     }.items():
         yb = np.interp(t, b["time"], yb)
         out[f"{name}_L2"] = _l2(ya, yb)
-        out[f"{name}_L2_0p1ms_avg"] = _l2(moving_average(t, ya, 1e-4), moving_average(t, yb, 1e-4))
+        ya_avg, yb_avg = (moving_average(t, y, FORCE_WINDOW_S) for y in (ya, yb))
+        out[f"{name}_L2_0p1ms_avg"] = _l2(ya_avg, yb_avg)
     fa, fb = a["force/surface"], np.interp(t, b["time"], b["force/surface"])
-    out["peak_surface_force_3d_N"], out["peak_surface_force_axi_N"] = (
-        float(fa.max()),
-        float(fb.max()),
-    )
+    out["peak_surface_force_3d_N"] = peak_force(t, fa, smoothed=False)[0]
+    out["peak_surface_force_axi_N"] = peak_force(t, fb, smoothed=False)[0]
     out["mean_surface_force_difference"] = float(np.mean(fb - fa) / np.mean(fa))
     return out
 
@@ -164,9 +180,9 @@ def _figures(results: dict, runs: dict, comparisons: dict, out: Path) -> None:
     fig.savefig(out / "mesh-convergence.png", dpi=110)
     plt.close(fig)
     fig, axes = plt.subplots(len(runs), 2, figsize=(12, 3.6 * len(runs)), squeeze=False)
-    for row, (name, folders) in enumerate(runs.items()):
-        for h_m, folder in sorted(folders.items(), reverse=True):
-            hist = load_history(folder)
+    for row, (name, by_h) in enumerate(runs.items()):
+        for h_m, result in sorted(by_h.items(), reverse=True):
+            hist = result.history
             for col, r in enumerate((0.0, 1.0e-3)):
                 ax = axes[row, col]
                 ax.plot(
@@ -182,8 +198,7 @@ def _figures(results: dict, runs: dict, comparisons: dict, out: Path) -> None:
     fig.tight_layout()
     fig.savefig(out / "probe-histories.png", dpi=110)
     plt.close(fig)
-    for h, (_, axi, three_d) in comparisons.items():
-        a, b = load_history(three_d), load_history(axi)
+    for h, (_, b, a) in comparisons.items():
         fig, axes = plt.subplots(1, 2, figsize=(13, 4.2))
         for r in (0.0,) + PROBES_M:
             ua = probe_series(a, r) * 1e6
@@ -235,18 +250,19 @@ def main(argv=None) -> int:
     p.add_argument("--figures", type=Path, default=None)
     args = p.parse_args(argv)
     comm = MPI.COMM_WORLD
-    runs = {name: {h: run_case(name, h, args.out, comm) for h in args.h} for name in args.cases}
+    runs = run_cases(args.cases, args.h, args.out, comm)
     if comm.rank != 0:
         return 0
     results = {
-        name: convergence_table(list(folders), [metrics(f) for f in folders.values()])
-        for name, folders in runs.items()
+        name: convergence_table(list(by_h), [metrics(r.history) for r in by_h.values()])
+        for name, by_h in runs.items()
     }
     comparisons = {}
     for three_d in args.three_d:
-        h_3d = float(load_history(three_d)["attrs"]["substrate.h_top_m"])
-        axi = run_case("case1", h_3d, args.out, MPI.COMM_SELF)
-        comparisons[h_3d] = (compare_3d(three_d, axi), axi, three_d)
+        a = load_history(three_d)
+        h_3d = float(a["attrs"]["substrate.h_top_m"])
+        b = run_cases(["case1"], [h_3d], args.out, MPI.COMM_SELF)["case1"][h_3d].history
+        comparisons[h_3d] = (compare_3d(a, b), b, a)
     _print(results, comparisons)
     payload = {
         "mesh_convergence": results,
