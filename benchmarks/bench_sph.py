@@ -35,7 +35,7 @@ from mpi4py import MPI  # noqa: E402
 
 from ancm_fenicsx.config import load_case  # noqa: E402
 from ancm_fenicsx.runner import run  # noqa: E402
-from sph import empirical_peak_force_N  # noqa: E402
+from sph.impact import FORCE_WINDOW_S, empirical_peak_force_N  # noqa: E402
 
 COARSE = [
     "substrate.length_m=8e-3",
@@ -62,7 +62,7 @@ def rigid(case, n: int, t_end: float, distribution: str) -> dict:
         distribution=distribution,
     )
     wall = time.perf_counter() - t0
-    peak_avg, t_avg = r.smoothed_peak(1e-4)
+    peak_avg, t_avg = r.smoothed_peak(FORCE_WINDOW_S)
     return dict(
         history=(r.time_s.tolist(), r.force_N.tolist()),
         origin=r.impact_time_s,
@@ -84,7 +84,10 @@ def rigid(case, n: int, t_end: float, distribution: str) -> dict:
 
 
 def rigid_baseline(tree: str, case_path: str, n: int, t_end: float) -> dict:
-    """The rigid-wall row of another checkout's package (lattice droplet), in a subprocess."""
+    """The rigid-wall row of another checkout's package (lattice droplet), in a subprocess.
+
+    The code run there uses only what every checkout's ``sph`` has had (``run_rigid_wall`` and
+    the result's ``smoothed_peak(window_s)``), this tree's window passed in as a number."""
     code = (
         "import json, os, time, sys\n"
         "os.sched_setaffinity(0, range(os.cpu_count() or 1))  # before numba sizes its pool\n"
@@ -95,7 +98,7 @@ def rigid_baseline(tree: str, case_path: str, n: int, t_end: float) -> dict:
         "r = run_rigid_wall(d['radius_m'], d['speed_m_s'], d['density_kg_m3'],\n"
         f"    d['kinematic_viscosity_m2_s'], dx_m=d['radius_m'] / n, end_time_s={t_end!r})\n"
         "wall = time.perf_counter() - t0\n"
-        "a, ta = r.smoothed_peak(1e-4)\n"
+        f"a, ta = r.smoothed_peak({FORCE_WINDOW_S!r})\n"
         "print(json.dumps(dict(history=(r.time_s.tolist(), r.force_N.tolist()),\n"
         "    origin=r.impact_time_s,\n"
         "    model='rigid (baseline)', n=n, particles=r.n_particles, steps=r.n_steps,\n"
@@ -115,8 +118,8 @@ def rigid_baseline(tree: str, case_path: str, n: int, t_end: float) -> dict:
 def coupled(
     case_path, n: int, t_end: float, mesh: str, distribution: str, rule: str, out_dir, comm
 ) -> dict:
-    overrides = [f"sph.dx_m={1.5e-3 / n!r}", f"sph.distribution='{distribution}'"]
-    overrides += [f"sph.substepping='{rule}'"] + (COARSE if mesh == "coarse" else [])
+    overrides = [f"sph.distribution='{distribution}'", f"sph.substepping='{rule}'"]
+    overrides += COARSE if mesh == "coarse" else []
     case = load_case(case_path, overrides + ["run.output_times_s=[]", f"run.end_time_s={t_end!r}"])
     case = case.with_overrides({"sph.dx_m": case.droplet.radius_m / n})
     if out_dir:  # kept, so that the rules' histories can be compared

@@ -6,7 +6,7 @@ the rigid-wall SPH droplet's pressure table must reproduce the coupled SPH dropl
         --set sph.contact_damping_ratio=0 --out results/rigid-limit-R0_24-undamped
     mpirun -n 2 .venv/bin/python benchmarks/rigid_limit.py --E 2e5 --dx 62.5e-6 \
         --table cases/loads/rigid-wall-packed-R0_24.h5 --t-end 1.5e-3 \
-        --set substrate.h_top_m=62.5e-6 --set substrate.h_bottom_m=1e-4 --set run.dt_s=0 \
+        --set substrate.h_top_m=62.5e-6 --set substrate.h_bottom_m=100e-6 --set run.dt_s=0 \
         --set run.max_dt_s=5e-7 --set run.probe_azimuths=64 --set run.output_times_s=[] \
         --set sph.substepping=aligned --out results/rigid-limit-h62.5um
 

@@ -22,13 +22,9 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from ancm_fenicsx.io.results import load_history, moving_average, trapezoid  # noqa: E402
-from ancm_fenicsx.study.convergence import coarsest_converged, convergence_table  # noqa: E402
-from ancm_fenicsx.study.limit import probe_metric  # noqa: E402
+from ancm_fenicsx.io.results import load_history, peak_force, trapezoid
+from ancm_fenicsx.study.convergence import coarsest_converged, convergence_table
+from ancm_fenicsx.study.limit import probe_metric
 
 #: the error against a metric's reference below which a spacing counts as converged (issue)
 TOLERANCE = 0.05
@@ -46,12 +42,11 @@ def rigid_metrics(path: Path) -> tuple[float, dict[str, float]]:
     with h5py.File(path, "r") as f:
         t, force = f["wall/time_s"][()], f["wall/force_N"][()]
         dx, momentum = float(f.attrs["dx_m"]), float(f.attrs["droplet_momentum_N_s"])
-    avg = moving_average(t, force, 1e-4)
-    i = int(np.argmax(avg))
+    avg_N, avg_time_s = peak_force(t, force, smoothed=True)
     return dx, {
-        "peak_force_avg_N": float(avg[i]),
-        "peak_force_avg_time_s": float(t[i]),
-        "raw_over_avg_peak": float(force.max() / avg[i]),
+        "peak_force_avg_N": avg_N,
+        "peak_force_avg_time_s": avg_time_s,
+        "raw_over_avg_peak": peak_force(t, force, smoothed=False)[0] / avg_N,
         "impulse_over_mU0": trapezoid(force, t) / momentum,
     }
 
