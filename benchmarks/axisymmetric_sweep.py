@@ -24,10 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from ancm_fenicsx.study.limit import probe_metric  # noqa: E402
-from ancm_fenicsx.study.sweep import plan, sweep  # noqa: E402
+from ancm_fenicsx.study.limit import probe_metric
+from ancm_fenicsx.study.sweep import plan, sweep
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER_E_PA = (47400.0, 20000.0, 12000.0, 10000.0, 4740.0)

@@ -16,15 +16,12 @@ import argparse
 import shutil
 import sys
 import tempfile
-from pathlib import Path
 
 from mpi4py import MPI
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from ancm_fenicsx.cli import quiet_compiler_logs  # noqa: E402
-from ancm_fenicsx.config import load_case  # noqa: E402
-from ancm_fenicsx.runner import run  # noqa: E402
+from ancm_fenicsx.cli import quiet_compiler_logs
+from ancm_fenicsx.config import load_case
+from ancm_fenicsx.runner import run
 
 
 def main(argv: list[str] | None = None) -> int:
