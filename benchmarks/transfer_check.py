@@ -37,6 +37,7 @@ from ancm_fenicsx.study.limit import (
     modulus_at_elastic_number,
 )
 from ancm_fenicsx.study.study_file import Study
+from ancm_fenicsx.study.sweep import finished_status
 
 REPO = Path(__file__).resolve().parents[1]
 _PI = "rho_U0^2/E"
@@ -83,12 +84,13 @@ def moduli(args: argparse.Namespace) -> int:
 
 
 def _pairs(study_file: str | Path, out: str | Path, variant: str):
-    """The study's finished (variant, SPH) run pairs, stiffest first."""
+    """The study's finished (variant, SPH) run pairs, stiffest first: the runs the sweep would
+    reuse (complete, with the spec the study file makes now)."""
     groups: dict[str, dict[str, RunResult]] = {}
     for spec in Study.from_file(Path(study_file)).plan():
-        r = RunResult(spec, Path(out) / spec.name)
-        if r.complete:
-            groups.setdefault(spec.label, {})[spec.model] = r
+        path = Path(out) / spec.name
+        if finished_status(path, spec.fingerprint()) == "complete":
+            groups.setdefault(spec.label, {})[spec.model] = RunResult(spec, path)
     pairs = [(g[variant], g["sph"]) for g in groups.values() if {variant, "sph"} <= set(g)]
     return sorted(pairs, key=lambda p: -p[0].youngs_modulus_Pa)
 
