@@ -46,7 +46,13 @@ def load_baseline(tree: str) -> ModuleType:
 
 
 class RigidWallRun:
-    """One package's droplet above the flat rigid wall of ``run_rigid_wall`` (6 R0, 2 dx)."""
+    """One package's droplet above the flat rigid wall of ``run_rigid_wall`` (6 R0, 2 dx).
+
+    ``run_rigid_wall`` runs a droplet to its end; stepping two in turn needs its set-up apart,
+    so this repeats it from the parts every checkout's ``sph`` has had (``DropletSolver``,
+    ``flat_quad_grid``, ``build_quad_bins``, ``compute_contact``): a helper added to this
+    tree's ``sph`` would be missing from the baseline's.
+    """
 
     def __init__(self, pkg: ModuleType, droplet: dict, dx_m: float, distribution: str):
         r0 = droplet["radius_m"]

@@ -19,6 +19,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+def read_force(path: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(time_s, force_N)`` of a file ``bench_sph.py --out`` wrote."""
+    with h5py.File(path, "r") as f:
+        return f["time_s"][()], f["force_N"][()]
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("before")
@@ -27,9 +33,7 @@ def main() -> int:
     parser.add_argument("--out", required=True)
     args = parser.parse_args()
     labels = args.labels.split(",")
-    (ta, fa), (tb, fb) = (
-        (h5py.File(p)["time_s"][()], h5py.File(p)["force_N"][()]) for p in (args.before, args.after)
-    )
+    (ta, fa), (tb, fb) = read_force(args.before), read_force(args.after)
     n = min(fa.size, fb.size)
     dt = np.abs(ta[:n] - tb[:n]).max()
     diff = np.abs(fa[:n] - fb[:n]) / np.abs(fa).max()
