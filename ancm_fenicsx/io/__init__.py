@@ -9,51 +9,9 @@ module                  responsibility
 ======================= ==================================================================
 """
 
-from ancm_fenicsx.io.checkpoint import (
-    SPEC_IGNORED_KEYS,
-    CheckpointError,
-    CheckpointStore,
-    OutputWriteError,
-    RunLock,
-    RunLockError,
-    Written,
-    checkpoint_spec,
-    has_checkpoint,
-)
-from ancm_fenicsx.io.outputs import FieldOutputs, HistoryWriter, summarize, write_summary
-from ancm_fenicsx.io.results import (
-    FORCE_WINDOW_S,
-    RunResult,
-    droplet_momentum_N_s,
-    empirical_peak_force_N,
-    load_history,
-    moving_average,
-    peak_force,
-    time_since_contact_s,
-    trapezoid,
-)
+from ancm_fenicsx.io import checkpoint, outputs, results
+from ancm_fenicsx.io.checkpoint import *  # noqa: F403
+from ancm_fenicsx.io.outputs import *  # noqa: F403
+from ancm_fenicsx.io.results import *  # noqa: F403
 
-__all__ = [
-    "CheckpointError",
-    "CheckpointStore",
-    "FORCE_WINDOW_S",
-    "FieldOutputs",
-    "HistoryWriter",
-    "OutputWriteError",
-    "RunLock",
-    "RunLockError",
-    "RunResult",
-    "SPEC_IGNORED_KEYS",
-    "Written",
-    "checkpoint_spec",
-    "droplet_momentum_N_s",
-    "empirical_peak_force_N",
-    "has_checkpoint",
-    "load_history",
-    "moving_average",
-    "peak_force",
-    "summarize",
-    "time_since_contact_s",
-    "trapezoid",
-    "write_summary",
-]
+__all__ = [*checkpoint.__all__, *outputs.__all__, *results.__all__]

@@ -14,6 +14,7 @@ Imported here: the names of ``registry``; the other modules (``base``, ``face_lo
 ``geometry_aware``, ``sph_droplet``) load dolfinx and are imported by their path.
 """
 
-from ancm_fenicsx.models.registry import MODELS, Model, register
+from ancm_fenicsx.models import registry
+from ancm_fenicsx.models.registry import *  # noqa: F403
 
-__all__ = ["MODELS", "Model", "register"]
+__all__ = [*registry.__all__]

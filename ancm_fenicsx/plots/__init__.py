@@ -3,38 +3,15 @@
 ======================= ==================================================================
 module                  responsibility
 ======================= ==================================================================
-``style``               the package"s figure style
+``style``               the package's figure style
 ``run``                 the figures of one or more runs (``ancm plot``)
-``study``               the paper"s comparison figures of a study
+``study``               the paper's comparison figures of a study
 ======================= ==================================================================
 """
 
-from ancm_fenicsx.plots.run import main, plot_displacements, plot_forces
-from ancm_fenicsx.plots.study import (
-    PAPER_CRITICAL_E_PA,
-    fig_displacement,
-    fig_error_limits,
-    fig_force_case1,
-    fig_forces_by_case,
-    fig_limit,
-    fig_r1_by_case,
-    fig_sections,
-)
-from ancm_fenicsx.plots.style import EXPERIMENT_PEAK_TIME_S, pyplot, time_ms
+from ancm_fenicsx.plots import run, study, style
+from ancm_fenicsx.plots.run import *  # noqa: F403
+from ancm_fenicsx.plots.study import *  # noqa: F403
+from ancm_fenicsx.plots.style import *  # noqa: F403
 
-__all__ = [
-    "EXPERIMENT_PEAK_TIME_S",
-    "PAPER_CRITICAL_E_PA",
-    "fig_displacement",
-    "fig_error_limits",
-    "fig_force_case1",
-    "fig_forces_by_case",
-    "fig_limit",
-    "fig_r1_by_case",
-    "fig_sections",
-    "main",
-    "plot_displacements",
-    "plot_forces",
-    "pyplot",
-    "time_ms",
-]
+__all__ = [*run.__all__, *study.__all__, *style.__all__]
