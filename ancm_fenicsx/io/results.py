@@ -92,7 +92,7 @@ class RunResult:
     """A run's outputs, read lazily from its folder (on any rank).
 
     Args:
-        spec: what was run (a :class:`~ancm_fenicsx.study.sweep.RunSpec`: ``name``, ``label``,
+        spec: what was run (a :class:`~ancm_fenicsx.study.spec.RunSpec`: ``name``, ``label``,
             ``model``, ``case``).
         path: the run's folder.
     """
