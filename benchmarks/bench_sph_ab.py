@@ -7,7 +7,7 @@ The droplet of this checkout's ``sph`` and the one of another checkout (``PATH/s
 the package ``sph_baseline``; e.g. ``git worktree add /tmp/before <commit>``) run the same
 rigid-wall impact of the case's droplet, one step of one and then one step of the other, so
 every step of both is timed in the same machine state. On a virtual machine whose speed drifts
-by tens of percent within minutes (``docs/sph.md``), runs one after the other compare machine
+by tens of percent within minutes (``docs/performance.md``), runs one after the other compare machine
 states as much as code; this compares code. Prints, for every 0.25 ms of simulated time, the
 milliseconds a step of each and their ratio, then the totals in core-microseconds per particle
 per step (wall time x cores / (particles x steps), the first 5 steps of each left out as

@@ -21,7 +21,7 @@ per-particle factors, ``rho`` and ``m / rho`` or ``p / rho^2`` and ``1 / rho``),
 before the pass by :func:`continuity_records_into` and :func:`momentum_records_into`; with
 equal masses the mass is a scalar, not a gather. The pair loops are gather-bound; the rows
 do the same arithmetic in the same order (bitwise the same results) and made the whole R0/24
-rigid-wall run 5 % faster (``docs/sph.md``). :func:`continuity_rates`,
+rigid-wall run 5 % faster (``docs/performance.md``). :func:`continuity_rates`,
 :func:`momentum_rates` and :func:`fluid_rates` are allocating wrappers for tests and
 tools. In each loop a particle's sums are accumulated by the thread that owns the particle,
 in a fixed neighbour order (no atomics, no reductions), so results are bitwise independent
@@ -475,7 +475,7 @@ def momentum_records_into(particles, ps, rec):
 # inlined): LLVM optimises a plain function's neighbour loops (it vectorises the kernel factors'
 # square roots, for one) but not the same loops inside numba's parallel loop body. The same
 # arithmetic in the same order: bitwise the same results; the density pass in isolation (R0/24)
-# took 13.3 ms against 18.5 ms with the body written in the prange loop (docs/sph.md).
+# took 13.3 ms against 18.5 ms with the body written in the prange loop (docs/performance.md).
 
 
 @njit(error_model="numpy")
