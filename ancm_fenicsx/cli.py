@@ -1,9 +1,10 @@
-"""The command line: ``ancm run``, ``ancm study``, ``ancm rigid-wall-table`` and ``ancm plot``.
+"""The command line: ``ancm run``, ``study``, ``report``, ``rigid-wall-table`` and ``plot``.
 
     mpirun -n 2 .venv/bin/ancm run cases/case1.toml --model ancm --out results/case1-ancm
     mpirun -n 2 .venv/bin/ancm study cases/study.toml --out results/parametric
     .venv/bin/ancm rigid-wall-table cases/case1.toml --out cases/loads/rigid-wall-packed-R0_24.h5
     .venv/bin/ancm plot results/case1-ancm [results/case1-sph ...]
+    .venv/bin/ancm report results/parametric
 
 ``cases/run_case.py`` is ``ancm run`` as a script; ``ancm run ... --restart`` continues a
 stopped run from its newest checkpoint. Exit codes: 0 complete, 2 bad input (case or study
@@ -90,6 +91,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--max-steps", type=int, default=None, metavar="N", help="= run.max_steps")
     _add_set(p, "[CASE:]SECTION.KEY=VALUE", "in every run or (CASE:) in the case so named")
     p.add_argument("--quiet", action="store_true")
+    p = sub.add_parser("report", help="a study folder's figures, table and report, remade")
+    p.add_argument("results_dir", help="the study's folder (ancm study --out)")
     p = sub.add_parser("rigid-wall-table", help="the SPH droplet's rigid-wall pressure table")
     p.add_argument("case", help="TOML case file: its droplet, [sph] dx and [run] end time")
     p.add_argument("--out", required=True, help="the HDF5 table to write")
@@ -137,6 +140,10 @@ def main(argv: list[str] | None = None) -> int:
         from ancm_fenicsx.plots.run import main as plot_main
 
         return plot_main([*args.run_dirs, *(["--out", args.out] if args.out else [])])
+    if args.command == "report":  # (no dolfinx, no numba, no MPI)
+        from ancm_fenicsx.study.report import main as report_main
+
+        return report_main(args.results_dir)
     from mpi4py import MPI
 
     from ancm_fenicsx.config import CaseError

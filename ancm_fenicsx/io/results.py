@@ -21,6 +21,7 @@ import numpy as np
 from sph.impact import FORCE_WINDOW_S, empirical_peak_force_N, moving_average
 
 __all__ = [
+    "DETERMINISTIC_FAILURES",
     "FORCE_WINDOW_S",
     "RunResult",
     "droplet_momentum_N_s",
@@ -31,6 +32,11 @@ __all__ = [
     "time_since_contact_s",
     "trapezoid",
 ]
+
+
+#: statuses of runs that ended early for a reason their inputs determine: rerunning them gives
+#: the same failure, so a sweep counts them as done (``recompute=True`` forces a rerun)
+DETERMINISTIC_FAILURES = ("nan", "blow-up", "unstable")
 
 
 def trapezoid(y: np.ndarray, t: np.ndarray) -> float:

@@ -1,8 +1,9 @@
 """Figures in the style of the paper, made after a run from its ``history.h5`` (rank 0 only).
 
-``ancm plot results/case1-ancm [--out DIR]`` writes ``force.png`` (the
-paper's Fig. 4: applied, surface and analytical force, the empirical peak and the experiment's
-peak time) and ``displacement.png`` (Fig. 6: u_z at the probe radii, positive = depression).
+``ancm plot results/case1-ancm [results/case1-sph ...] [--out DIR]`` writes ``force.png`` (the
+paper's Fig. 4: one panel per run, its applied and surface (or averaged contact) force with
+eq. (4), the empirical peak and the experiment's peak time) and ``displacement.png`` (Fig. 6:
+u_z at the probe radii, positive = depression; several runs: one panel per radius).
 """
 
 from __future__ import annotations
@@ -10,100 +11,98 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import numpy as np
+
 from ancm_fenicsx.io.results import (
     FORCE_WINDOW_S,
     empirical_peak_force_N,
     load_history,
     moving_average,
 )
-from ancm_fenicsx.plots.style import _COLORS, EXPERIMENT_PEAK_TIME_S, pyplot, time_ms
+from ancm_fenicsx.plots import style as S
 
 __all__ = ["main", "plot_displacements", "plot_forces"]
 
 
-def plot_forces(runs: dict[str, dict], path: str | Path, title: str = "") -> Path:
-    """Contact force against time (paper Fig. 4) for one or more runs (label -> history)."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    first = next(iter(runs.values()))
-    t_ms = first["time"] * 1e3
-    ax.plot(t_ms, first["force/analytical"], "k:", lw=1.5, label="analytical, eq. (4)")
-    styles = iter([("-", "#d62728"), ("--", "#1f77b4"), ("-.", "#2ca02c"), ("-", "#9467bd")])
-    for label, h in runs.items():
-        ls, col = next(styles)
-        t = time_ms(h)
-        if "droplet/momentum_z" in h:  # SPH: the raw force carries lattice-layer spikes
-            f = h["force/applied"]
-            ax.plot(t, f, "-", color=col, lw=0.5, alpha=0.35, label=f"{label}: contact (raw)")
-            ax.plot(
-                t,
-                moving_average(h["time"], f, FORCE_WINDOW_S),
-                ls,
-                color=col,
-                lw=1.8,
-                label=f"{label}: contact, 0.1 ms average",
-            )
-            continue
-        ax.plot(t, h["force/surface"], ls, color=col, lw=1.6, label=f"{label}: surface force")
+def _model(h: dict) -> str:
+    return str(h["attrs"].get("model", "ancm"))
+
+
+def _force_panel(ax, label: str, h: dict) -> None:
+    """One run's contact force with eq. (4), the empirical peak and the experiment's time."""
+    ref = S.REFERENCE
+    t = S.time_ms(h)
+    ax.plot(h["time"] * 1e3, h["force/analytical"], **ref["eq4"], label="eq. (4), analytical")
+    style = S.model_style(_model(h))
+    name = _model(h).upper()
+    if "droplet/momentum_z" in h:  # SPH: the raw force carries lattice-layer spikes
+        f = h["force/applied"]
+        ax.plot(t, f, color=style["color"], lw=0.5, alpha=0.3, label=f"{name}: contact (raw)")
+        f_avg = moving_average(h["time"], f, FORCE_WINDOW_S)
+        ax.plot(t, f_avg, **style, label=f"{name}: contact, 0.1 ms average")
+    else:
+        ax.plot(t, h["force/surface"], **style, label=f"{name}: surface force")
         ax.plot(
-            t, h["force/applied"], ls, color=col, lw=0.8, alpha=0.5, label=f"{label}: applied load"
+            t,
+            h["force/applied"],
+            color=style["color"],
+            lw=0.7,
+            alpha=0.45,
+            label=f"{name}: applied load",
         )
-    a = first["attrs"]
+    a = h["attrs"]
     f_emp = empirical_peak_force_N(
         a["droplet.density_kg_m3"], a["droplet.speed_m_s"], a["droplet.radius_m"]
     )
-    ax.axhline(
-        f_emp,
-        color="0.4",
-        lw=1.0,
-        ls="--",
-        label=f"empirical peak 3.36 $\\rho U_0^2 R_0^2$ = {f_emp:.4f} N",
-    )
-    if EXPERIMENT_PEAK_TIME_S * 1e3 < t_ms[-1]:
+    ax.axhline(f_emp, **ref["empirical"], label="empirical peak 3.36 $\\rho U_0^2 R_0^2$")
+    if S.EXPERIMENT_PEAK_TIME_S < h["time"][-1]:
         ax.axvline(
-            EXPERIMENT_PEAK_TIME_S * 1e3,
-            color="0.4",
-            lw=1.0,
-            ls="-.",
-            label="experiment's peak time, 0.45 ms",
+            S.EXPERIMENT_PEAK_TIME_S * 1e3, **ref["experiment"], label="experiment's peak, 0.45 ms"
         )
-    ax.set_xlabel("time since impact T [ms]")
-    ax.set_ylabel("contact force F [N]")
-    ax.set_xlim(0, t_ms[-1])
-    ax.set_title(title or "Contact force on the impact face")
-    ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return Path(path)
+    ax.set_title(label)
+
+
+def plot_forces(runs: dict[str, dict], path: str | Path, title: str = "") -> Path:
+    """Contact force against time (paper Fig. 4): one panel per run (label -> history),
+    shared axes, eq. (4) in each, one legend below."""
+    n = len(runs)
+    fig, axes = S.panels(n, min(n, 2), height_in=2.6, legend_rows=2)
+    for ax, (label, h) in zip(axes, runs.items(), strict=True):
+        _force_panel(ax, label, h)
+    last = max(float(h["time"][-1]) for h in runs.values()) * 1e3
+    axes[0].set_xlim(0, last)
+    S.label_axes(axes, S.LABELS["time"], S.LABELS["force"])
+    fig.suptitle(title or "Contact force on the impact face")
+    S.figure_legend(fig, *S.unique_handles(axes))
+    return S.save(fig, path)
 
 
 def plot_displacements(runs: dict[str, dict], path: str | Path, title: str = "") -> Path:
-    """u_z at the probe radii against time (paper Fig. 6); one line style per run."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    styles = iter(["-", "--", "-.", ":"])
-    for label, h in runs.items():
-        ls = next(styles)
-        radii = h["probes/radius"]
+    """u_z at the probe radii against time (paper Fig. 6). One run: one panel, a colour per
+    radius; several: one panel per probe radius, the models in their colours and line styles."""
+    first = next(iter(runs.values()))
+    radii = [float(r) for r in first["probes/radius"]]
+    if len(runs) == 1:
+        fig, axes = S.panels(1, 1, height_in=2.8, legend_rows=2)
         for j, r in enumerate(radii):
-            ax.plot(
-                time_ms(h),
-                h["probes/uz"][:, j] * 1e6,
-                ls,
-                color=_COLORS[j % 6],
-                lw=1.4,
-                label=f"{label}: r = {r * 1e3:.1f} mm",
-            )
-    ax.axhline(0.0, color="0.5", lw=0.6)
-    ax.set_xlabel("time since impact T [ms]")
-    ax.set_ylabel("vertical displacement $u_z$ [µm]  (positive = depression)")
-    ax.set_title(title or "Surface displacement at the probe radii")
-    ax.legend(fontsize=7, ncol=2 if len(runs) > 1 else 1, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return Path(path)
+            color = S.SEQUENCE_COLORS[j % len(S.SEQUENCE_COLORS)]
+            u = first["probes/uz"][:, j] * 1e6
+            axes[0].plot(S.time_ms(first), u, color=color, lw=1.3, label=f"r = {r * 1e3:.1f} mm")
+        axes[0].set_title(next(iter(runs)))
+    else:
+        fig, axes = S.panels(len(radii), min(len(radii), 3), legend_rows=1)
+        for ax, r in zip(axes, radii, strict=True):
+            for label, h in runs.items():
+                j = int(np.argmin(np.abs(np.asarray(h["probes/radius"]) - r)))
+                u = h["probes/uz"][:, j] * 1e6
+                ax.plot(S.time_ms(h), u, **S.model_style(_model(h)), label=label)
+            ax.set_title(f"r = {r * 1e3:.1f} mm")
+    for ax in axes:
+        ax.axhline(0.0, **S.REFERENCE["zero"])
+    S.label_axes(axes, S.LABELS["time"], S.LABELS["uz"])
+    fig.suptitle(title or "Surface displacement at the probe radii")
+    S.figure_legend(fig, *S.unique_handles(axes), ncol=5)
+    return S.save(fig, path)
 
 
 def main(argv: list[str] | None = None) -> int:

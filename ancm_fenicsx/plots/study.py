@@ -6,15 +6,20 @@ function            figure
 fig_force_case1     Fig. 4: case 1 contact force, ANCM surface force, SPH force, eq. (4), the
                     empirical peak and the experiment's peak time
 fig_displacement    Fig. 6: case 1 u_z at the five probe radii, SPH solid, ANCM dashed
-fig_forces_by_case  Figs. 9 (SPH) and 10 (ANCM): contact force of every case with eq. (4)
-fig_r1_by_case      Fig. 12: u_z at r = 1.0 mm of every case, both models, early-time inset
+fig_forces_by_case  Figs. 9 (SPH) and 10 (ANCM): contact force of one model, a panel per case,
+                    with eq. (4)
+fig_r1_by_case      Fig. 12: u_z at r = 1.0 mm, a row per case (every model in it), the whole
+                    history left and its first 0.4 ms right
 fig_sections        Figs. 5 and 11: von Mises or u_z on the y-z symmetry plane, SPH left,
                     ANCM right, same colour limits per row, the SPH droplet drawn over both
 fig_limit           the applicability-limit metrics against E for both models, with the crossing
-fig_error_limits    every ANCM variant's error against SPH against E, per metric, the 10 % line
+fig_error_limits    every ANCM variant's error against SPH against E, a panel per metric, the
+                    10 % line, the paper's 10,000 Pa, each variant's crossing of 10 %
 =================== ===========================================================================
 
-Times are since first contact: SPH runs start one dx above the face and are shifted by their
+Every figure is drawn in :mod:`ancm_fenicsx.plots.style` (a colour per model, a line style per
+variant, units in every axis label, one legend below the panels). Times are since first
+contact: SPH runs start one dx above the face and are shifted by their
 ``time_origin_s``. u_z > 0 is a depression; the section plots draw height -z, the droplet above.
 """
 
@@ -27,8 +32,8 @@ import numpy as np
 
 from ancm_fenicsx.io.results import FORCE_WINDOW_S, RunResult, moving_average
 from ancm_fenicsx.models.registry import MODELS
+from ancm_fenicsx.plots import style as S
 from ancm_fenicsx.plots.run import plot_displacements, plot_forces
-from ancm_fenicsx.plots.style import EXPERIMENT_PEAK_TIME_S, pyplot, time_ms
 from ancm_fenicsx.study.comparison import ERROR_METRICS, run_setting
 from ancm_fenicsx.study.limit import (
     ERROR_TOLERANCE,
@@ -47,9 +52,6 @@ __all__ = [
     "fig_r1_by_case",
     "fig_sections",
 ]
-
-
-_CASE_COLORS = ["#000000", "#1f77b4", "#2ca02c", "#ff7f0e", "#d62728", "#9467bd", "#8c564b"]
 
 
 #: the paper's critical modulus (section 3.2.3) [Pa]
@@ -76,74 +78,104 @@ def fig_displacement(ancm: RunResult, sph: RunResult | None, path: str | Path) -
     return plot_displacements(runs, path, f"Surface displacement, {_label(ancm)}")
 
 
+def _case_title(r: RunResult) -> str:
+    return f"E = {r.youngs_modulus_Pa:,.0f} Pa ({r.spec.label})"
+
+
+def _force_curves(ax, r: RunResult) -> None:
+    """A run's force: the 0.1 ms average over the raw force (SPH, ANCM-RW), else the surface
+    force; in the model's colour and line style."""
+    h, style, name = r.history, S.model_style(r.model), r.model.upper()
+    t = S.time_ms(h)
+    if MODELS[r.model].smoothed_force:
+        ax.plot(
+            t, h["force/applied"], color=style["color"], lw=0.4, alpha=0.3, label=f"{name}: raw"
+        )
+        f = moving_average(h["time"], h["force/applied"], FORCE_WINDOW_S)
+        ax.plot(t, f, **style, label=f"{name}: 0.1 ms average")
+    else:
+        ax.plot(t, h["force/surface"], **style, label=f"{name}: surface force")
+
+
 def fig_forces_by_case(results: Sequence[RunResult], path: str | Path, title: str) -> Path:
-    """Figs. 9/10: contact force of several cases of one model, with eq. (4)."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    first = results[0].history
-    ax.plot(first["time"] * 1e3, first["force/analytical"], "k:", lw=1.6, label="eq. (4)")
-    for k, r in enumerate(sorted(results, key=lambda r: -r.youngs_modulus_Pa)):
-        h, col = r.history, _CASE_COLORS[k % len(_CASE_COLORS)]
-        t = time_ms(h)
-        if MODELS[r.model].smoothed_force:
-            ax.plot(t, h["force/applied"], color=col, lw=0.4, alpha=0.25)
-            f = moving_average(h["time"], h["force/applied"], FORCE_WINDOW_S)
-            ax.plot(t, f, color=col, lw=1.5, label=f"{_label(r)}, 0.1 ms avg")
-        else:
-            ax.plot(t, h["force/surface"], color=col, lw=1.5, label=_label(r))
-    ax.axvline(EXPERIMENT_PEAK_TIME_S * 1e3, color="0.5", lw=0.8, ls="-.")
-    ax.set_xlabel("time since impact T [ms]")
-    ax.set_ylabel("contact force F [N]")
-    ax.set_xlim(0, first["time"][-1] * 1e3)
-    ax.set_title(title)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return Path(path)
+    """Figs. 9/10: one model's contact force, one panel per case (stiffest first, shared axes),
+    with eq. (4) and the experiment's peak time in each."""
+    runs = sorted(results, key=lambda r: -r.youngs_modulus_Pa)
+    fig, axes = S.panels(len(runs), min(len(runs), 3), legend_rows=1)
+    for ax, r in zip(axes, runs, strict=True):
+        h = r.history
+        ax.plot(h["time"] * 1e3, h["force/analytical"], **S.REFERENCE["eq4"], label="eq. (4)")
+        _force_curves(ax, r)
+        ax.axvline(
+            S.EXPERIMENT_PEAK_TIME_S * 1e3,
+            **S.REFERENCE["experiment"],
+            label="experiment's peak, 0.45 ms",
+        )
+        ax.set_title(_case_title(r))
+    axes[0].set_xlim(0, max(float(r.history["time"][-1]) for r in runs) * 1e3)
+    S.label_axes(axes, S.LABELS["time"], S.LABELS["force"])
+    setting = run_setting(runs[0], time_step=False)
+    fig.suptitle(title + (f" ({setting})" if setting else ""))
+    S.figure_legend(fig, *S.unique_handles(axes))
+    return S.save(fig, path)
 
 
 def _probe(h: dict, radius_m: float) -> np.ndarray:
     return probe_series(h, radius_m)
 
 
+def _models_in(groups: Sequence[dict[str, RunResult]]) -> list[str]:
+    present = {m for g in groups for m in g}
+    return [m for m in MODELS if m in present] + sorted(present - set(MODELS))
+
+
 def fig_r1_by_case(
     groups: Sequence[dict[str, RunResult]],
     path: str | Path,
     radius_m: float = 1.0e-3,
-    inset_ms: float = 0.4,
+    early_ms: float = 0.4,
 ) -> Path:
-    """Fig. 12: u_z at ``radius_m`` for every case (one colour each) and model (SPH solid,
-    ANCM dashed, geometry-aware ANCM dotted), with an inset of the start of the impact."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.8, 4.4))
-    inset = ax.inset_axes([0.58, 0.08, 0.38, 0.36])
-    for k, group in enumerate(groups):
-        col = _CASE_COLORS[k % len(_CASE_COLORS)]
-        for model, r in group.items():
-            h = r.history
-            t, u = time_ms(h), _probe(h, radius_m) * 1e6
-            ls = MODELS[model].line_style if model in MODELS else "-."
-            ax.plot(t, u, ls, color=col, lw=1.3, label=f"{model.upper()}: {_label(r)}")
-            m = t <= inset_ms
-            inset.plot(t[m], u[m], ls, color=col, lw=1.0)
-    for a in (ax, inset):
-        a.axhline(0.0, color="0.5", lw=0.6)
-    inset.set_xlim(0, inset_ms)
-    inset.set_title("start of impact", fontsize=7)
-    inset.tick_params(labelsize=6)
-    ax.set_xlabel("time since impact T [ms]")
-    ax.set_ylabel(f"$u_z$ at r = {radius_m * 1e3:.1f} mm [µm]  (positive = depression)")
-    ax.set_title(
-        f"Vertical displacement at r = {radius_m * 1e3:.1f} mm: SPH solid, ANCM dashed, "
-        "ANCM-RW dash-dotted, ANCM-GA dotted",
-        fontsize=9,
+    """Fig. 12: u_z at ``radius_m``, one row per case (stiffest first): left the whole history
+    of every model (the row's own u_z scale), right its first ``early_ms`` (one u_z scale for
+    the column); models in their colours and line styles, one legend below."""
+    rows = sorted(groups, key=lambda g: -next(iter(g.values())).youngs_modulus_Pa)
+    plt = S.pyplot()
+    fig, grid = plt.subplots(
+        len(rows),
+        2,
+        figsize=(S.PAGE_WIDTH_IN, 1.45 * len(rows) + 0.9),
+        squeeze=False,
+        sharex="col",
+        layout="constrained",
+        gridspec_kw={"width_ratios": (2.2, 1.0)},
     )
-    ax.legend(fontsize=5, loc="upper left", ncol=2)
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return Path(path)
+    for ax in grid[1:, 1]:
+        ax.sharey(grid[0, 1])
+    models = _models_in(rows)
+    for (full, early), group in zip(grid, rows, strict=True):
+        for model in models:
+            if model not in group:
+                continue
+            r = group[model]
+            t, u = S.time_ms(r.history), _probe(r.history, radius_m) * 1e6
+            setting = run_setting(r, time_step=False)
+            label = model.upper() + (f" ({setting})" if setting else "")
+            full.plot(t, u, **S.model_style(model), label=label)
+            m = t <= early_ms
+            early.plot(t[m], u[m], **S.model_style(model))
+        for ax in (full, early):
+            ax.axhline(0.0, **S.REFERENCE["zero"])
+        full.set_title(_case_title(next(iter(group.values()))), loc="left")
+        full.set_ylabel("$u_z$ [µm]")
+        early.set_xlim(0, early_ms)
+    for ax in grid[:-1].ravel():
+        ax.tick_params(labelbottom=False)
+    grid[0, 1].set_title(f"first {early_ms:g} ms")
+    grid[-1, 0].set_xlabel(S.LABELS["time"])
+    grid[-1, 1].set_xlabel(S.LABELS["time"])
+    fig.suptitle(f"Vertical displacement $u_z$ at r = {radius_m * 1e3:.1f} mm (+ = depression)")
+    S.figure_legend(fig, *S.unique_handles(grid[:, 0]), ncol=2)
+    return S.save(fig, path)
 
 
 def _full_plane(sec: dict[str, Any], i: int) -> tuple[np.ndarray, ...]:
@@ -175,9 +207,11 @@ def fig_sections(
     """
     if quantity not in ("von_mises", "u_z"):
         raise ValueError("quantity is 'von_mises' or 'u_z'")
-    plt = pyplot()
+    plt = S.pyplot()
     n = len(rows)
-    fig, axes = plt.subplots(n, 2, figsize=(8.0, 2.3 * n + 0.4), squeeze=False)
+    fig, axes = plt.subplots(
+        n, 2, figsize=(S.PAGE_WIDTH_IN, 2.1 * n + 0.3), squeeze=False, layout="constrained"
+    )
     scale, unit = (1e-3, "kPa") if quantity == "von_mises" else (1e6, "µm")
     for row, (title, ancm, sph, t_s) in enumerate(rows):
         panels = []
@@ -224,20 +258,16 @@ def fig_sections(
             mesh = ax.pcolormesh(X, H, F, shading="gouraud", cmap=cmap, vmin=lo, vmax=hi)
             ax.set_xlim(X.min(), X.max())
             ax.set_ylim(H.min(), top)
-            ax.set_title(f"{('SPH', 'ANCM')[col]}: {title}", fontsize=8)
-            ax.tick_params(labelsize=7)
+            ax.set_title(f"{('SPH', 'ANCM')[col]}: {title}")
         if mesh is not None:
             name = "von Mises" if quantity == "von_mises" else "$u_z$ (+ = depression)"
             cb = fig.colorbar(mesh, ax=list(axes[row]), shrink=0.85, pad=0.02)
-            cb.set_label(f"{name} [{unit}]", fontsize=7)
-            cb.ax.tick_params(labelsize=6)
+            cb.set_label(f"{name} [{unit}]")
     for ax in axes[-1]:
-        ax.set_xlabel("y [mm]", fontsize=8)
+        ax.set_xlabel(S.LABELS["y"])
     for ax in axes[:, 0]:
-        ax.set_ylabel("height -z [mm]", fontsize=8)
-    fig.savefig(path, dpi=150, bbox_inches="tight")
-    plt.close(fig)
-    return Path(path)
+        ax.set_ylabel(S.LABELS["height"])
+    return S.save(fig, path)
 
 
 def fig_limit(
@@ -247,69 +277,127 @@ def fig_limit(
     path: str | Path,
     variant: str = "ancm",
 ) -> Path:
-    """Each limit metric against E for both models, with the crossing (or why there is none).
+    """Each limit metric against E for SPH and one ANCM variant (a panel per metric), with the
+    crossing (or why there is none) and the paper's 10,000 Pa.
 
     Args:
         E_Pa: the moduli.
         values: ``{metric: {"ancm": [...], "sph": [...]}}`` in metres.
         critical: ``{metric: CriticalModulus or the no-crossing message}``.
+        variant: the ANCM variant whose values ``values[metric]["ancm"]`` are.
     """
-    plt = pyplot()
     metrics = list(values)
-    fig, axes = plt.subplots(1, len(metrics), figsize=(5.0 * len(metrics), 3.8), squeeze=False)
+    fig, axes = S.panels(len(metrics), len(metrics), sharey=False, height_in=2.6, legend_rows=1)
     order = np.argsort(E_Pa)
     E = np.asarray(E_Pa, float)[order]
-    for ax, metric in zip(axes[0], metrics, strict=True):
-        for model, style in (("sph", "o-"), ("ancm", "s--")):
-            v = np.asarray(values[metric][model], float)[order] * 1e6
-            ax.plot(E, v, style, label=(variant if model == "ancm" else model).upper())
+    for ax, metric in zip(axes, metrics, strict=True):
+        for key, model, marker in (("sph", "sph", "o"), ("ancm", variant, "s")):
+            v = np.asarray(values[metric][key], float)[order] * 1e6
+            ax.plot(E, v, marker=marker, ms=4, **S.model_style(model), label=model.upper())
         ax.set_xscale("log")
-        ax.axvline(PAPER_CRITICAL_E_PA, color="0.5", ls=":", label="paper: 10,000 Pa")
+        ax.axvline(PAPER_CRITICAL_E_PA, **S.REFERENCE["paper"], label="paper: E = 10,000 Pa")
         c = critical[metric]
         if isinstance(c, CriticalModulus):
-            lab = f"crossing {c.E_crit_Pa:,.0f} Pa"
-            ax.axvline(c.E_crit_Pa, color="#d62728", lw=1.2, label=lab)
+            ax.axvline(
+                c.E_crit_Pa,
+                color=S.model_color(variant),
+                lw=1.0,
+                ls="--",
+                label="crossing of the two models",
+            )
+            ax.set_title(f"{metric.replace('_', ' ')}: crossing at {c.E_crit_Pa:,.0f} Pa")
         else:
-            ax.text(0.03, 0.95, "no crossing", transform=ax.transAxes, va="top", fontsize=8)
-        ax.set_xlabel("Young's modulus E [Pa]")
-        ax.set_ylabel(f"{metric.replace('_', ' ')} at r = 1.0 mm [µm]")
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return Path(path)
+            ax.set_title(f"{metric.replace('_', ' ')}: no crossing")
+        ax.set_ylabel(f"{metric.replace('_', ' ')}, r = 1.0 mm [µm]")
+        ax.set_xlabel(S.LABELS["E"])
+    fig.suptitle(f"The paper's criterion: {variant.upper()} against SPH")
+    S.figure_legend(fig, *S.unique_handles(axes))
+    return S.save(fig, path)
+
+
+_SHORT_STATUS = {
+    "within at every modulus": "within 10 % at every E",
+    "beyond at every modulus": "beyond 10 % at every E",
+}
+
+
+def _limit_title(metric: str, found: dict[str, ErrorLimit]) -> str:
+    crossing = [f"{v.upper()} {el.E_limit_Pa:,.0f} Pa" for v, el in found.items() if el.E_limit_Pa]
+    second = "10 % at " + ", ".join(crossing) if crossing else "no variant crosses 10 %"
+    return f"{ERROR_METRICS.get(metric, metric)}\n{second}"
+
+
+def _percent_log_axis(ax) -> None:
+    """A log y axis in %, ticks at 1, 2, 5 x 10^k written as plain numbers."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    ax.set_yscale("log")
+    ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.yaxis.set_minor_formatter(NullFormatter())
 
 
 def fig_error_limits(
-    limits: dict[str, dict[str, ErrorLimit]], path: str | Path, tol: float = ERROR_TOLERANCE
+    limits: dict[str, dict[str, ErrorLimit]],
+    path: str | Path,
+    tol: float = ERROR_TOLERANCE,
+    error_bars: dict[str, dict[str, Sequence[float]]] | None = None,
 ) -> Path:
-    """``|error|`` against E (log axes) of every variant, one panel per metric, with the
-    tolerance line and each variant's limit (:func:`~ancm_fenicsx.study.limit.error_limit`).
+    """``|error|`` against E (log axes) of every ANCM variant against SPH: one panel per
+    metric (shared axes), the ``tol`` line, the paper's 10,000 Pa, and each variant's critical
+    modulus (where its error passes ``tol``: a dashed line and a diamond on the tolerance line,
+    its value in the panel's title).
 
     Args:
         limits: ``{variant: {metric: ErrorLimit}}``.
+        tol: the tolerance (a fraction).
+        error_bars: ``{variant: {metric: [u, ...]}}``, the uncertainty of each error (a
+            fraction, one per modulus of the ErrorLimit), drawn as error bars where given.
     """
-    plt = pyplot()
     metrics = [m for m in ERROR_METRICS if any(m in v for v in limits.values())]
-    fig, axes = plt.subplots(1, len(metrics), figsize=(3.6 * len(metrics), 3.6), squeeze=False)
-    for ax, metric in zip(axes[0], metrics, strict=True):
-        for k, (variant, found) in enumerate(limits.items()):
-            el = found.get(metric)
-            if el is None:
-                continue
-            color = _CASE_COLORS[(k + 1) % len(_CASE_COLORS)]
-            ax.plot(el.E_Pa, np.abs(el.errors) * 100, "o-", color=color, label=variant.upper())
+    metrics += sorted({m for v in limits.values() for m in v} - set(metrics))
+    fig, axes = S.panels(len(metrics), 2, height_in=2.0, legend_rows=2)
+    bars = error_bars or {}
+    for ax, metric in zip(axes, metrics, strict=True):
+        found = {v: f[metric] for v, f in limits.items() if metric in f}
+        for variant, el in found.items():
+            style = S.model_style(variant)
+            err = np.abs(np.asarray(el.errors, float)) * 100
+            err = np.where(err > 0, err, np.nan)  # (log axis)
+            yerr = bars.get(variant, {}).get(metric)
+            yerr = None if yerr is None else np.asarray(yerr, float) * 100
+            ax.errorbar(
+                el.E_Pa,
+                err,
+                yerr=yerr,
+                marker="o",
+                ms=3.5,
+                capsize=2,
+                **style,
+                label=variant.upper(),
+            )
             if el.E_limit_Pa is not None:
-                ax.axvline(el.E_limit_Pa, color=color, lw=0.8, ls="--")
-        ax.axhline(tol * 100, color="#d62728", lw=1.0, label=f"{tol:.0%}")
-        ax.axvline(PAPER_CRITICAL_E_PA, color="0.5", ls=":", label="paper: 10,000 Pa")
+                ax.axvline(el.E_limit_Pa, color=style["color"], lw=0.9, ls="--")
+                ax.plot(
+                    [el.E_limit_Pa],
+                    [tol * 100],
+                    "D",
+                    color=style["color"],
+                    ms=5,
+                    label="critical modulus (dashed, \u25c6)",
+                )
+        ax.axhline(tol * 100, **S.REFERENCE["tolerance"], label=f"tolerance {tol:.0%}")
+        ax.axvline(PAPER_CRITICAL_E_PA, **S.REFERENCE["paper"], label="paper: E = 10,000 Pa")
         ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("Young's modulus E [Pa]")
-        ax.set_ylabel("|error| against SPH [%]")
-        ax.set_title(ERROR_METRICS[metric], fontsize=8)
-        ax.legend(fontsize=6)
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return Path(path)
+        _percent_log_axis(ax)
+        ax.set_title(_limit_title(metric, found))
+    S.label_axes(axes, S.LABELS["E"], S.LABELS["error"])
+    fig.suptitle("Error of each ANCM variant against SPH, per metric")
+    handles, labels = S.unique_handles(axes)
+    if any(el.E_limit_Pa is not None for f in limits.values() for el in f.values()):
+        from matplotlib.lines import Line2D
+
+        handles.append(Line2D([], [], color="0.3", ls="--", lw=0.9, marker="D", ms=5))
+        labels.append("a variant's critical modulus (its colour)")
+    S.figure_legend(fig, handles, labels, ncol=3)
+    return S.save(fig, path)

@@ -29,6 +29,7 @@ __all__ = [
     "errors_against",
     "limit_values",
     "run_setting",
+    "table_cells",
     "table_rows",
     "write_study_table",
 ]
@@ -159,6 +160,21 @@ _HEAD = {
 }
 
 
+def table_cells(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[list[str]]]:
+    """The study table's header and rounded cells (``table.md``'s, the report's)."""
+
+    def cell(value: Any, fmt: str) -> str:
+        if isinstance(value, float) and not np.isfinite(value):
+            return "-"
+        try:
+            return fmt.format(value)
+        except (ValueError, TypeError):  # a value read back from CSV as text
+            return str(value)
+
+    header = [h for h, _ in _HEAD.values()]
+    return header, [[cell(row.get(k, ""), fmt) for k, (_, fmt) in _HEAD.items()] for row in rows]
+
+
 def write_study_table(rows: list[dict[str, Any]], out_dir: str | Path) -> tuple[Path, Path]:
     """``table.csv`` (full precision) and ``table.md`` (rounded) in ``out_dir``."""
     out = Path(out_dir)
@@ -167,16 +183,9 @@ def write_study_table(rows: list[dict[str, Any]], out_dir: str | Path) -> tuple[
         w = csv.DictWriter(f, fieldnames=list(_HEAD))
         w.writeheader()
         w.writerows(rows)
-    lines = [
-        "| " + " | ".join(h for h, _ in _HEAD.values()) + " |",
-        "|" + "|".join("---" for _ in _HEAD) + "|",
-    ]
-    for row in rows:
-        cells = [
-            "-" if isinstance(row[k], float) and not np.isfinite(row[k]) else fmt.format(row[k])
-            for k, (_, fmt) in _HEAD.items()
-        ]
-        lines.append("| " + " | ".join(cells) + " |")
+    header, cells = table_cells(rows)
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(row) + " |" for row in cells]
     note = (
         "\nPeak force: ANCM and ANCM-GA surface force; ANCM-RW applied (table) force and SPH "
         "contact force averaged over 0.1 ms (raw peak beside it). Times since first contact. "

@@ -33,7 +33,7 @@ from mpi4py import MPI
 
 from ancm_fenicsx.config import CaseError
 from ancm_fenicsx.io.checkpoint import CheckpointError, has_checkpoint
-from ancm_fenicsx.io.results import RunResult
+from ancm_fenicsx.io.results import DETERMINISTIC_FAILURES, RunResult
 from ancm_fenicsx.models.registry import MODELS
 from ancm_fenicsx.runner import RunInterrupted, run
 from ancm_fenicsx.study.spec import RunSpec
@@ -90,11 +90,6 @@ def plan(
         target[rest] = value
     paths = [case] if isinstance(case, (str, Path)) else list(case)
     return Study(tuple(map(str, paths)), tuple(models), axes, base, per_model, per_case).plan()
-
-
-#: statuses of runs that ended early for a reason their inputs determine: rerunning them gives
-#: the same failure, so they count as done (``recompute=True`` forces a rerun)
-DETERMINISTIC_FAILURES = ("nan", "blow-up", "unstable")
 
 
 def finished_status(path: Path, fingerprint: dict[str, Any]) -> str | None:
