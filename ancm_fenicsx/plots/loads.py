@@ -113,6 +113,7 @@ def fig_loads(
     mesh = None
     for k, name in enumerate(names):
         m, ax = maps[name], axd[name]
+        ax.grid(False)
         mesh = ax.pcolormesh(
             m.r_nondim,
             m.t_nondim,
@@ -123,7 +124,6 @@ def fig_loads(
             vmax=hi,
             rasterized=True,
         )
-        ax.grid(False)
         ax.set_title(m.title)
         ax.set_xlabel(S.LABELS["r_nondim"])
         if k == 0:

@@ -137,7 +137,8 @@ def run_status(r: RunResult) -> tuple[str, float | None]:
     status = s.get("status", "")
     if status in DETERMINISTIC_FAILURES or status == "write-error":
         return f"failed: {status}", wall
-    return "interrupted" + (f": {status}" if status else ""), wall
+    plain = status in ("", "interrupted", "incomplete")
+    return "interrupted" + ("" if plain else f": {status}"), wall
 
 
 # ---------------------------------------------------------------------------------------------
