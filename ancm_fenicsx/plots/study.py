@@ -384,7 +384,6 @@ def fig_error_limits(
                     "D",
                     color=style["color"],
                     ms=5,
-                    label="critical modulus (dashed, \u25c6)",
                 )
         ax.axhline(tol * 100, **S.REFERENCE["tolerance"], label=f"tolerance {tol:.0%}")
         ax.axvline(PAPER_CRITICAL_E_PA, **S.REFERENCE["paper"], label="paper: E = 10,000 Pa")

@@ -16,6 +16,7 @@ from ancm_fenicsx.models.registry import MODELS
 from ancm_fenicsx.plots import study as F
 from ancm_fenicsx.study import comparison as C
 from ancm_fenicsx.study.limit import (
+    CriticalModulus,
     ErrorLimit,
     NoCrossingError,
     critical_modulus,
@@ -23,7 +24,7 @@ from ancm_fenicsx.study.limit import (
     error_limits,
 )
 
-__all__ = ["FORCE_FIGURES", "make_figures"]
+__all__ = ["FORCE_FIGURES", "figures_from_critical", "make_figures"]
 
 
 #: file-name stem of each model's Figs. 9/10 (contact force of every case)
@@ -170,3 +171,58 @@ def _error_limits(both, say) -> tuple[dict, dict[str, ErrorLimit]]:
             "errors": el.errors,
         }
     return result, {m: el for m, el in found.items() if isinstance(el, ErrorLimit)}
+
+
+def _stored_limits(variant_json: dict) -> dict[str, ErrorLimit]:
+    """``critical.json``'s error limits of one variant back into :class:`ErrorLimit` objects."""
+    out = {}
+    for metric, v in variant_json.get("error_limits", {}).items():
+        if not isinstance(v, dict) or "errors" not in v:
+            continue
+        bracket = v.get("bracket_Pa")
+        out[metric] = ErrorLimit(
+            metric,
+            v["tolerance"],
+            v["status"],
+            v["E_limit_Pa"],
+            tuple(bracket) if bracket else None,
+            tuple(v["E_Pa"]),
+            tuple(v["errors"]),
+            tuple(v.get("within_again_Pa", ())),
+        )
+    return out
+
+
+def figures_from_critical(out: Path, say=print) -> list[Path]:
+    """The figures ``critical.json`` alone holds the numbers of (a study folder without its
+    runs): ``error_vs_E.png`` and each variant's ``limit*.png``."""
+    critical = json.loads((Path(out) / "critical.json").read_text())
+    written, by_variant = [], {}
+    for variant, c in critical.items():
+        by_variant[variant] = _stored_limits(c)
+        values, found = {}, {}
+        for metric in ("initial_elevation", "max_depression"):
+            m = c.get(metric)
+            if not m or "E_Pa" not in m:
+                continue
+            values[metric] = {"ancm": m["model_m"], "sph": m["sph_m"]}
+            if m.get("E_crit_Pa") is not None:
+                order = sorted(range(len(m["E_Pa"])), key=lambda i: m["E_Pa"][i])
+                found[metric] = CriticalModulus(
+                    metric,
+                    m["E_crit_Pa"],
+                    tuple(m["crossings_Pa"]),
+                    tuple(m["bracket_Pa"]),
+                    *(tuple(m[k][i] for i in order) for k in ("E_Pa", "model_m", "sph_m")),
+                )
+            else:
+                found[metric] = m.get("message", "no crossing")
+        if values:
+            E = c[next(iter(values))]["E_Pa"]
+            suffix = "" if variant == "ancm" else f"_{variant}"
+            written.append(F.fig_limit(E, values, found, out / f"limit{suffix}.png", variant))
+    if any(by_variant.values()):
+        written.append(F.fig_error_limits(by_variant, out / "error_vs_E.png"))
+    for p in written:
+        say(f"  wrote {p}")
+    return written

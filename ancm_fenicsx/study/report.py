@@ -10,7 +10,9 @@ server: its figures are base64 PNGs.
 ``ancm report RESULTS_DIR`` (:func:`main`) rebuilds the runs of an existing study folder
 (:func:`load_study`: each run's ``spec.json`` holds its model and case parameters), remakes the
 figures (:func:`~ancm_fenicsx.study.figures.make_figures`, without Fig. 2, whose loads import
-numba: a ``fig02_loads.png`` there is kept) and writes the report. No dolfinx, no numba.
+numba: a ``fig02_loads.png`` there is kept) and writes the report; a folder without its runs
+(only ``table.csv`` and ``critical.json``) gets the figures ``critical.json`` holds the
+numbers of (:func:`~ancm_fenicsx.study.figures.figures_from_critical`). No dolfinx, no numba.
 """
 
 from __future__ import annotations
@@ -169,19 +171,21 @@ def _answer(critical: dict) -> list:
     """The answer: per variant, where each error passes 10 % and the paper's crossing."""
     if not critical:
         return [("p", "No critical modulus: the study has no ANCM variant and SPH at two moduli.")]
+    from ancm_fenicsx.study.comparison import ERROR_METRICS
+
     items = []
     for variant, c in critical.items():
         limits = c.get("error_limits", {})
         passed = [
-            f"{m.replace('_', ' ')} at {_pa(v['E_limit_Pa'])}"
+            f"{ERROR_METRICS.get(m, m)}: {_pa(v['E_limit_Pa'])}"
             for m, v in limits.items()
             if isinstance(v, dict) and v.get("E_limit_Pa")
         ]
         crossing = c.get("initial_elevation", {}).get("E_crit_Pa")
         down_to = c.get("within_10_percent_of_sph_down_to_E_Pa")
         text = (
-            f"**{variant.upper()}**: its error against SPH passes 10 % "
-            + ("; ".join(passed) if passed else "at no sampled bracket (see the table)")
+            f"**{variant.upper()}**: its error against SPH crosses 10 % at "
+            + ("; ".join(passed) if passed else "no sampled bracket of any metric")
             + ". The paper's criterion (initial elevation at r = 1.0 mm) crosses SPH "
             + (f"at {_pa(crossing)}" if crossing else "nowhere in the sampled range")
             + ". Within 10 % of SPH in peak force and r = 1.0 mm L2 "
@@ -220,7 +224,7 @@ def _runs_table(groups: dict[str, dict[str, RunResult]]) -> tuple:
     for g in groups.values():
         for r in g.values():
             status, wall = run_status(r)
-            e = r.spec.case.substrate.get("youngs_modulus_Pa")
+            e = getattr(r.spec.case.substrate, "youngs_modulus_Pa", None)
             rows.append(
                 [
                     r.name,
@@ -405,7 +409,7 @@ def write_settings(out: str | Path, settings: dict[str, Any]) -> Path:
 def main(results_dir: str | Path, say=print) -> int:
     """``ancm report RESULTS_DIR``: the figures, table, critical moduli and report again from
     a study's folder (exit 2 if it holds no run and no table)."""
-    from ancm_fenicsx.study.figures import make_figures
+    from ancm_fenicsx.study.figures import figures_from_critical, make_figures
 
     out = Path(results_dir)
     groups = load_study(out)
@@ -417,6 +421,9 @@ def main(results_dir: str | Path, say=print) -> int:
         say(f"[report] {sum(len(g) for g in groups.values())} runs in {out}")
         make_figures(out, groups, say)
         table = read_table_csv(out / "table.csv")
+    elif (out / "critical.json").is_file():  # the runs are gone: what critical.json holds
+        say(f"[report] no runs in {out}: the figures of critical.json only")
+        figures_from_critical(out, say)
     md, page = write_report(out, groups, table)
     say(f"  wrote {md}\n  wrote {page}")
     return 0
