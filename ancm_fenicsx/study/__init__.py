@@ -8,6 +8,8 @@ module                  responsibility
 ``study_file``          :class:`Study`, a study file (TOML) as run specs
 ``run``                 :func:`run_study`: a study's runs, then its figures, table and limit
 ``comparison``          errors against SPH, the study table, the limit's values
+``figures``             a study's figures from its runs (or from ``critical.json``)
+``report``              ``report.md`` and a self-contained ``report.html`` of a study
 ``limit``               the critical modulus and the error limits
 ``convergence``         observed order, Richardson extrapolation, GCI
 ======================= ==================================================================

@@ -33,13 +33,13 @@ from ancm_fenicsx.substrate.points import *  # noqa: F403
 from ancm_fenicsx.substrate.section import *  # noqa: F403
 from ancm_fenicsx.substrate.solver import *  # noqa: F403
 
-__all__ = [*(]
-    axisymmetric.__all__
-    + face.__all__
-    + geometries.__all__
-    + material.__all__
-    + operator.__all__
-    + points.__all__
-    + section.__all__
-    + solver.__all__
-)
+__all__ = [
+    *axisymmetric.__all__,
+    *face.__all__,
+    *geometries.__all__,
+    *material.__all__,
+    *operator.__all__,
+    *points.__all__,
+    *section.__all__,
+    *solver.__all__,
+]
