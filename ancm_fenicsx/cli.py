@@ -140,7 +140,12 @@ def main(argv: list[str] | None = None) -> int:
     from mpi4py import MPI
 
     from ancm_fenicsx.config import CaseError
-    from ancm_fenicsx.io.checkpoint import CheckpointError, OutputWriteError, RunLockError
+    from ancm_fenicsx.io.checkpoint import (
+        CheckpointError,
+        OutputFolderError,
+        OutputWriteError,
+        RunLockError,
+    )
     from ancm_fenicsx.runner import RunInterrupted
     from ancm_fenicsx.study.sweep import SweepError
     from ancm_fenicsx.substrate.solver import TimeStepError
@@ -166,7 +171,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "rigid-wall-table":
             return _rigid_wall_table(args, comm)
         return _run(args, comm)
-    except (CaseError, TimeStepError, SweepError, CheckpointError, RunLockError) as err:
+    except (
+        CaseError,
+        TimeStepError,
+        SweepError,
+        CheckpointError,
+        RunLockError,
+        OutputFolderError,
+    ) as err:
         if comm.rank == 0:
             print(f"error: {err}", file=sys.stderr, flush=True)
         return 2

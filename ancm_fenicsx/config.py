@@ -39,6 +39,9 @@ from typing import Any, ClassVar, Literal, NoReturn, TypeVar, get_args
 from sph.parameters import SPHParameters  # plain data: no numba
 
 __all__ = [
+    "INDENTATION_LIMIT",
+    "MACH_DEFAULT",
+    "MACH_LIMIT",
     "OPERATORS",
     "REQUIRED",
     "SCHEMA",
@@ -52,7 +55,12 @@ __all__ = [
     "SPHOptions",
     "Substrate",
     "apply_overrides",
+    "check_contact_resolution",
+    "check_load_extent",
+    "check_load_table",
+    "indentation_number",
     "load_case",
+    "mach_number",
     "parse_override",
     "validate_case",
 ]
@@ -388,6 +396,8 @@ class Case:
         geometry_aware: ``[geometry_aware]``.
         sph_parameters: the SPH droplet's parameters of ``[sph]`` and ``[droplet]``, every
             default resolved (``sph.SPHParameters``).
+        warnings: what the case is warned about although admissible, each naming the file
+            and the key (the runner prints them on rank 0).
     """
 
     source: str
@@ -400,6 +410,7 @@ class Case:
     sph: SPHOptions
     geometry_aware: GeometryAwareOptions
     sph_parameters: SPHParameters = field(compare=False, repr=False)
+    warnings: tuple[str, ...] = field(default=(), compare=False, repr=False)
 
     def __getitem__(self, section: str) -> Any:
         """The section object of ``section`` (``case["droplet"]`` is ``case.droplet``).
@@ -725,12 +736,60 @@ def _check_sph(v: _Values, fail: _Fail) -> None:
         )
     if sph["sound_speed_m_s"] < 0:
         fail("sph", "sound_speed_m_s", "must be positive, or 0 for the default from U0")
+    _check_mach_number(v, fail)
     if sph["distribution"] not in _DISTRIBUTIONS:
         fail("sph", "distribution", f"must be one of {_DISTRIBUTIONS}")
     if sph["substepping"] not in _SUBSTEPPINGS:
         fail("sph", "substepping", f"must be one of {_SUBSTEPPINGS}")
     if sph["contact_damping_ratio"] < 0.0:  # (NaN and inf: refused as floats already)
         fail("sph", "contact_damping_ratio", "must be >= 0 (0 = no dashpot)")
+
+
+#: the largest Mach number of the droplet's flow accepted (refused above): the weakly-compressible
+#: droplet's density varies by ~Ma^2, about 10 % here, where the liquid stops behaving as the
+#: incompressible one the paper models
+MACH_LIMIT = 0.3
+#: the Mach number of the default sound speed (``c0 = 10 max_speed_factor U0``): density errors
+#: ~1 %; a sound speed between the two is accepted with a warning
+MACH_DEFAULT = 0.1
+
+
+def mach_number(speed_m_s: float, sound_speed_m_s: float) -> float:
+    """The droplet's Mach number ``max_speed_factor U0 / c0``: the spreading lamella moves
+    faster than the droplet, at up to ``max_speed_factor`` (2, ``sph.SPHParameters``) x U0."""
+    return SPHParameters.max_speed_factor * speed_m_s / sound_speed_m_s
+
+
+def _check_mach_number(v: _Values, fail: _Fail) -> None:
+    """Refuse a given ``[sph] sound_speed_m_s`` above :data:`MACH_LIMIT` (0: the default)."""
+    c0, u0 = v["sph"]["sound_speed_m_s"], v["droplet"]["speed_m_s"]
+    if c0 == 0:
+        return
+    ma, k = mach_number(u0, c0), SPHParameters.max_speed_factor
+    if ma > MACH_LIMIT:
+        fail(
+            "sph",
+            "sound_speed_m_s",
+            f"the droplet's Mach number {k:g} U0 / c0 = {ma:.3g} (the spreading lamella reaches "
+            f"{k:g} U0 = {k * u0:.4g} m/s) is above {MACH_LIMIT}: the weakly-compressible "
+            f"droplet's density errors ~Ma^2 would exceed ~10 %; use sound_speed_m_s >= "
+            f"{k * u0 / MACH_LIMIT:.4g} m/s, or 0 for the default {k * u0 / MACH_DEFAULT:.4g} m/s "
+            f"(Ma = {MACH_DEFAULT})",
+        )
+
+
+def _warnings(v: _Values, source: str) -> tuple[str, ...]:
+    """What an admissible case is warned about: a Mach number between
+    :data:`MACH_DEFAULT` and :data:`MACH_LIMIT`."""
+    c0, u0 = v["sph"]["sound_speed_m_s"], v["droplet"]["speed_m_s"]
+    if c0 == 0 or not mach_number(u0, c0) > MACH_DEFAULT * (1 + 1e-9):
+        return ()
+    ma = mach_number(u0, c0)
+    return (
+        f"{source}: [sph] sound_speed_m_s = {c0!r}: the droplet's Mach number "
+        f"{SPHParameters.max_speed_factor:g} U0 / c0 = {ma:.3g} is above the default's "
+        f"{MACH_DEFAULT}: its density errors ~Ma^2 = {100 * ma**2:.2g} % (the default's 1 %)",
+    )
 
 
 def _check_geometry_aware(v: _Values, fail: _Fail) -> None:
@@ -753,6 +812,147 @@ def _check_physics(values: _Values, source: str) -> None:
         _check_geometry_aware,
     ):
         check(values, fail)
+
+
+# ---------------------------------------------------------------------------------------------
+# rules on more than the file: a model's resolution, a load table's arrays and extent
+
+#: the largest indentation number at which the penalty contact was found stable (below)
+INDENTATION_LIMIT = 0.6
+
+
+def indentation_number(case: "Case") -> float:
+    """``(rho U0^2 / E) (dx / h_top)``: how deep one particle's share of the impact pressure
+    indents one face element, against the particle spacing.
+
+    A particle presses ``~ rho U0^2 dx^2`` on a face whose elements (size ``h_top``) deflect by
+    ``~ F / (E h_top)`` under it: relative to ``dx`` that is this number. When it is of order
+    one the face dimples under single particles and the node-to-segment penalty contact gains
+    energy (docs/sph.md, "Contact on soft substrates").
+    """
+    d, s = case.droplet, case.substrate
+    return d.density_kg_m3 * d.speed_m_s**2 / s.youngs_modulus_Pa * case.sph.dx_m / s.h_top_m
+
+
+def check_contact_resolution(case: "Case") -> None:
+    """Refuse a coupled run whose indentation number is above :data:`INDENTATION_LIMIT`.
+
+    Measured on case 5 (E = 4740 Pa, rho U0^2 / E = 0.69) and softer variants, to 0.8 ms:
+    energy gain at 0.69 (R0/12 on the 125 um face, lattice and packed droplets, and with an 8
+    times heavier substrate: not an added-mass effect), 0.82 and 1.22 (E = 3000 and 2000 Pa at
+    R0/16); stable at 0.52 (R0/16, to 3 ms), 0.46 and 0.34 (R0/12 on 187.5 and 250 um faces),
+    0.34 (E = 9480 Pa at R0/12).
+
+    The ``sph`` model's check (``MODELS["sph"].check``): the other models have no particles.
+
+    Raises:
+        CaseError: with the number, the keys and what works.
+    """
+    n = indentation_number(case)
+    if n > INDENTATION_LIMIT:
+        s, dx = case.substrate, case.sph.dx_m
+        dx_ok, h_ok = INDENTATION_LIMIT / n * dx, s.h_top_m * n / INDENTATION_LIMIT
+        raise CaseError(
+            f"{case.source}: [sph] dx_m = {dx:.4g} m on [substrate] h_top_m = {s.h_top_m:.4g} m "
+            f"with youngs_modulus_Pa = {s.youngs_modulus_Pa:.4g}: the indentation number "
+            f"(rho U0^2 / E)(dx / h_top) = {n:.2f} is above {INDENTATION_LIMIT}, where the "
+            "penalty contact gains energy (one particle dimples one face element); use "
+            f"[sph] dx_m <= {dx_ok:.4g} m or [substrate] h_top_m >= {h_ok:.4g} m"
+        )
+
+
+def check_load_table(
+    t_s: Any, r_m: Any, p_Pa: Any, names: tuple[str, str, str] = ("t_s", "r_m", "p_Pa")
+) -> None:
+    """Refuse a pressure table p(r, t) that is not one (the datasets or columns named).
+
+    Times and radii: one-dimensional, at least 2 of each, finite, non-negative and strictly
+    increasing (the table starts at the first contact and at the axis); pressures: of shape
+    ``(times, radii)`` and finite.
+
+    Args:
+        t_s, r_m, p_Pa: the table's times, radii and pressures (any units: a dimensionless
+            table is checked alike).
+        names: their names in the file, for the messages.
+
+    Raises:
+        CaseError: naming the array and what is wrong.
+    """
+    import numpy as np
+
+    axes = []
+    for name, values, what in ((names[0], t_s, "times"), (names[1], r_m, "radii")):
+        a = np.asarray(values)
+        if a.ndim != 1 or a.size < 2 or a.dtype.kind not in "iuf":
+            raise CaseError(f"{name}: expected at least 2 {what} in one dimension, got {_brief(a)}")
+        a = a.astype(float)
+        if not np.all(np.isfinite(a)):
+            raise CaseError(f"{name} = {_brief(a)}: every value must be finite")
+        if a[0] < 0:
+            raise CaseError(f"{name} starts at {a[0]!r}: {what} must be >= 0")
+        if np.any(np.diff(a) <= 0):
+            i = int(np.argmax(np.diff(a) <= 0))
+            raise CaseError(
+                f"{name}: {what} must be strictly increasing ({a[i]!r} then {a[i + 1]!r})"
+            )
+        axes.append(a.size)
+    p = np.asarray(p_Pa)
+    if p.shape != tuple(axes) or p.dtype.kind not in "iuf":
+        raise CaseError(
+            f"{names[2]}: expected {tuple(axes)} numbers ({names[0]} x {names[1]}), got {_brief(p)}"
+        )
+    if not np.all(np.isfinite(p)):
+        raise CaseError(f"{names[2]}: the pressure table holds non-finite values")
+
+
+def _brief(a: Any) -> str:
+    """An array in a message: its values if few, else its shape and type."""
+    if a.size <= 4 and a.dtype.kind in "iuf":
+        return repr(a.tolist())
+    return f"an array of shape {a.shape} ({a.dtype})"
+
+
+def check_load_extent(case: "Case", load: Any) -> None:
+    """Refuse a pressure load (or a probe) that leaves the face's uniform region.
+
+    The load's support radius up to ``[run] end_time_s`` must stay inside the impact face's
+    half-width and inside ``[substrate] grading_start_m``; so must the probes.
+
+    Raises:
+        CaseError: naming the load's key and the substrate's.
+    """
+    s, t_end, what = case.substrate, case.run.end_time_s, _load_key(case)
+    half = 0.5 * min(s.length_m, s.width_m)
+    reach = load.max_support_radius_m(t_end)
+    if reach >= half:
+        raise CaseError(
+            f"{case.source}: {what}: the load reaches r = {reach:.4g} m by t = {t_end:.4g} s, "
+            f"beyond the substrate's half-width {half:.4g} m ([substrate] length_m, width_m): "
+            "enlarge the substrate or end the load"
+        )
+    start = s.grading_start_m
+    if reach > start:
+        raise CaseError(
+            f"{case.source}: [substrate] grading_start_m = {start!r}: {what} reaches "
+            f"r = {reach:.4g} m by t = {t_end:.4g} s, where the in-plane elements would already "
+            "be coarser than h_top_m: start the grading beyond the wetted radius"
+        )
+    probes = max(case.run.probe_radii_m, default=0.0)
+    if probes > start:
+        raise CaseError(
+            f"{case.source}: [substrate] grading_start_m = {start!r}: a probe sits at "
+            f"r = {probes:.4g} m, in the graded region ([run] probe_radii_m)"
+        )
+
+
+def _load_key(case: "Case") -> str:
+    """The key that names a case's pressure load, with its value."""
+    ld = case.load
+    if ld.model == "table":
+        return f"[load] table_path = {ld.table_path!r}"
+    if ld.model == "rigid-wall-table":
+        return f"[load] rigid_wall_table = {ld.rigid_wall_table!r}"
+    return f"[load] model = {ld.model!r}"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -834,7 +1034,13 @@ def validate_case(raw: Mapping[str, Any], source: str = "<case>") -> Case:
     _check_physics(values, source)
     resolved, sph_parameters = _resolve(values, raw, source)
     sections = {name: cls(**resolved[name]) for name, cls in _SECTIONS.items()}
-    return Case(source, copy.deepcopy(dict(raw)), **sections, sph_parameters=sph_parameters)
+    return Case(
+        source,
+        copy.deepcopy(dict(raw)),
+        **sections,
+        sph_parameters=sph_parameters,
+        warnings=_warnings(values, source),
+    )
 
 
 def load_case(path: str | Path, overrides: Iterable[str] | Mapping[str, Any] | None = None) -> Case:

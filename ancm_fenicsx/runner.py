@@ -11,6 +11,7 @@ from __future__ import annotations
 import errno
 import math
 import signal
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -26,7 +27,10 @@ from ancm_fenicsx.io.checkpoint import (
     CheckpointStore,
     OutputWriteError,
     RunLock,
+    check_output_folder,
     checkpoint_spec,
+    completed_summary,
+    run_digest,
 )
 from ancm_fenicsx.io.outputs import FieldOutputs, HistoryWriter, summarize, write_summary
 from ancm_fenicsx.io.results import peak_force
@@ -38,7 +42,7 @@ from ancm_fenicsx.models.registry import MODELS, Model
 from ancm_fenicsx.substrate.geometries import SOLVERS
 from ancm_fenicsx.substrate.solver import StepDiagnostics
 
-__all__ = ["RunInterrupted", "StopFlag", "build_solver", "health_check", "run"]
+__all__ = ["RunInterrupted", "StopFlag", "build_solver", "health_check", "run", "warn"]
 
 
 class RunInterrupted(RuntimeError):
@@ -192,13 +196,16 @@ def run(
         verbose: rank 0 prints set-up and progress.
         restart: continue from the newest usable checkpoint in ``out_dir``
             (:mod:`~ancm_fenicsx.io.checkpoint`); the run then ends as if it had never stopped.
+            A complete run of the same case and model there (its ``summary.json``) is left
+            as it is and its summary returned.
 
     Returns:
         The summary (on every rank).
 
     Raises:
-        CaseError: a model the case cannot run, a load leaving the face (before any
-            collective, on every rank alike).
+        CaseError: a model the case cannot run, a load table that is not one, a load leaving
+            the face (before any collective, on every rank alike).
+        OutputFolderError: ``out_dir`` or a parent of it is a file (before any collective).
         TimeStepError: a time step above the stable limit.
         RunLockError: another run is writing to ``out_dir``.
         CheckpointError: ``restart`` without a usable checkpoint of this run.
@@ -207,7 +214,23 @@ def run(
     """
     spec, case = model_for(model, case)
     pressure = case_pressure_load(case)
-    return _Run(case, spec, pressure, Path(out_dir), comm, verbose, restart).execute()
+    out = Path(out_dir)
+    check_output_folder(out)
+    for line in case.warnings:
+        warn(line, comm)
+    if restart:  # a complete run of this case and model: nothing to do, nothing touched
+        done = completed_summary(out, run_digest(case, spec.name), comm)
+        if done is not None:
+            if comm.rank == 0:
+                print(f"[{spec.name}] {out}: the run is complete; nothing to restart", flush=True)
+            return done
+    return _Run(case, spec, pressure, out, comm, verbose, restart).execute()
+
+
+def warn(message: str, comm: MPI.Comm) -> None:
+    """A ``warning:`` line on rank 0's stderr (also with ``verbose=False``)."""
+    if comm.rank == 0:
+        print(f"warning: {message}", file=sys.stderr, flush=True)
 
 
 class _Run:
@@ -390,9 +413,19 @@ class _Run:
 
     def _output_times(self) -> list[float]:
         """The case's field output times after first contact, within the run, but those
-        written before the checkpoint a restarted run continues from."""
+        written before the checkpoint a restarted run continues from; those beyond the run's
+        end are named in a warning."""
         t0, t_last = self.loading.time_origin_s, self.n_steps * self.dt + 1e-15
-        times = sorted(t + t0 for t in self.case.run.output_times_s if t + t0 <= t_last)
+        given = self.case.run.output_times_s
+        late = [t for t in given if t + t0 > t_last]
+        if late:
+            after = " after first contact" if t0 else ""
+            warn(
+                f"{self.case.source}: [run] output_times_s: {', '.join(f'{t:.6g}' for t in late)} "
+                f"s beyond the run's end at {t_last - t0:.6g} s{after}: not written",
+                self.comm,
+            )
+        times = sorted(t + t0 for t in given if t + t0 <= t_last)
         return times[len(self.fields.times_s) :]
 
     def _loop(self) -> tuple[str, str]:
@@ -569,6 +602,7 @@ class _Run:
                 "checkpoints_written": self.checkpoints["count"],
                 "checkpoint_bytes": self.checkpoints["bytes"],
                 "checkpoint_seconds": self.checkpoints["seconds"],
+                "run_sha256": run_digest(self.case, self.model.name),
             },
         )
         summary.update(self.loading.summary(history))

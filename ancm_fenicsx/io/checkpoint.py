@@ -41,12 +41,16 @@ __all__ = [
     "SPEC_IGNORED_KEYS",
     "CheckpointError",
     "CheckpointStore",
+    "OutputFolderError",
     "OutputWriteError",
     "RunLock",
     "RunLockError",
     "Written",
-    "has_checkpoint",
+    "check_output_folder",
     "checkpoint_spec",
+    "completed_summary",
+    "has_checkpoint",
+    "run_digest",
 ]
 
 #: case keys a restart may change: how far to run, how often to report and checkpoint
@@ -68,6 +72,10 @@ class RunLockError(ValueError):
     """Another run is writing to the same output folder."""
 
 
+class OutputFolderError(ValueError):
+    """The output folder cannot be one: a file stands at its path or at a parent's."""
+
+
 class OutputWriteError(OSError):
     """An output or checkpoint could not be written (e.g. the disk is full)."""
 
@@ -77,6 +85,48 @@ def checkpoint_spec(case, model: str, ranks: int, versions: dict[str, str]) -> d
     :data:`SPEC_IGNORED_KEYS`), the model, the number of ranks and the versions."""
     flat = {k: v for k, v in case.flat().items() if k not in SPEC_IGNORED_KEYS}
     return {"model": model, "ranks": ranks, **versions, "case": flat}
+
+
+#: case keys that do not change what a complete run computed: how often it reported and
+#: checkpointed
+_REPORTING_KEYS = ("run.progress_interval_s", "run.checkpoint_interval_s", "run.checkpoint_keep")
+
+
+def run_digest(case, model: str) -> str:
+    """SHA-256 of what a run computes: its model and its case (but :data:`_REPORTING_KEYS`),
+    on any number of ranks. ``summary.json`` keeps it as ``run_sha256``."""
+    flat = {k: v for k, v in case.flat().items() if k not in _REPORTING_KEYS}
+    return _sha256(_canonical({"model": model, "case": flat}).encode())
+
+
+def completed_summary(out: str | Path, digest: str, comm: MPI.Comm) -> dict[str, Any] | None:
+    """The summary of a complete run of this :func:`run_digest` in ``out`` (rank 0 reads it,
+    every rank gets it), or None (no summary, an incomplete run, another run's)."""
+    summary = None
+    if comm.rank == 0:
+        try:
+            found = json.loads((Path(out) / "summary.json").read_text())
+        except (OSError, ValueError):
+            found = None
+        if isinstance(found, dict) and found.get("complete") and found.get("run_sha256") == digest:
+            summary = found
+    return comm.bcast(summary, root=0)
+
+
+def check_output_folder(out: str | Path) -> None:
+    """Refuse an output folder whose path, or a parent's, is a file (nothing is created).
+
+    Raises:
+        OutputFolderError: naming the file in the way.
+    """
+    path = Path(out).absolute()
+    for folder in (path, *path.parents):
+        if folder.exists():
+            if not folder.is_dir():
+                raise OutputFolderError(
+                    f"--out {out}: {folder} is a file, not a folder; choose another --out"
+                )
+            return
 
 
 def _canonical(obj: Any) -> str:
@@ -142,12 +192,9 @@ class CheckpointStore:
     """
 
     def __init__(self, out: Path, spec: dict[str, Any], comm: MPI.Comm, keep: int = 2):
-        self.dir = Path(out) / _DIR
+        self.dir = Path(out) / _DIR  # (made by the first checkpoint)
         self.spec, self.comm, self.keep = spec, comm, int(keep)
         self.rank0 = comm.rank == 0
-        if self.rank0:
-            self.dir.mkdir(exist_ok=True)
-        comm.Barrier()
 
     def _rank_file(self, step: int, rank: int) -> Path:
         return self.dir / f"step-{step:09d}.rank{rank:04d}.npz"
@@ -169,6 +216,7 @@ class CheckpointStore:
         path = self._rank_file(step, self.comm.rank)
         error = ""
         try:
+            self.dir.mkdir(exist_ok=True)  # (every rank: no collective before the write)
             _write_atomic(path, data)
         except OSError as err:
             error = f"{path}: {err.strerror or err}"
@@ -214,10 +262,12 @@ class CheckpointStore:
                 p.unlink(missing_ok=True)
 
     def clear(self) -> None:
-        """Remove every checkpoint (a run starting from t = 0)."""
-        if self.rank0:
+        """Remove every checkpoint and their folder (a run starting from t = 0)."""
+        if self.rank0 and self.dir.is_dir():
             for p in list(self.dir.glob("step-*")):
                 p.unlink(missing_ok=True)
+            if not any(self.dir.iterdir()):
+                self.dir.rmdir()
         self.comm.Barrier()
 
     def _candidates(self) -> list[tuple[int, dict[str, Any] | None, str]]:

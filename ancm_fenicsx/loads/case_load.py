@@ -10,16 +10,15 @@ __all__ = ["case_pressure_load"]
 
 
 def case_pressure_load(case) -> PressureLoad:
-    """The pressure load of a resolved case's ``[load]``, checked to stay on the face.
-
-    The load must stay inside the impact face's half-width and inside the uniform in-plane
-    region of the mesh (``[substrate] grading_start_m``) up to ``[run] end_time_s``; so must
-    the probes.
+    """The pressure load of a resolved case's ``[load]``, checked to stay on the face
+    (:func:`~ancm_fenicsx.config.check_load_extent`).
 
     Raises:
-        CaseError: the table cannot be read, or the load or a probe leaves that region.
+        CaseError: the table cannot be read or is not one (the case file, the key, the
+            table's file and its dataset named), or the load or a probe leaves the face's
+            uniform region.
     """
-    from ancm_fenicsx.config import CaseError
+    from ancm_fenicsx.config import CaseError, check_load_extent
 
     model = case.load.model
     if model == "analytical":
@@ -31,27 +30,7 @@ def case_pressure_load(case) -> PressureLoad:
                 load = TabulatedLoad.from_file(case.load.table_path)
             else:
                 load = rigid_wall_load(case.load.rigid_wall_table, case.droplet)
-        except (OSError, ValueError, KeyError) as err:
+        except (OSError, ValueError, KeyError, TypeError) as err:
             raise CaseError(f"{case.source}: [load] {key}: {err}") from None
-    s, t_end = case.substrate, case.run.end_time_s
-    half = 0.5 * min(s.length_m, s.width_m)
-    reach = load.max_support_radius_m(t_end)
-    if reach >= half:
-        raise CaseError(
-            f"{case.source}: the load reaches r = {reach:.4g} m by t = {t_end:.4g} s, beyond "
-            f"the substrate's half-width {half:.4g} m: enlarge the substrate or end the load"
-        )
-    start = s.grading_start_m
-    if reach > start:
-        raise CaseError(
-            f"{case.source}: [substrate] grading_start_m = {start!r}: the load reaches "
-            f"r = {reach:.4g} m by t = {t_end:.4g} s, where the in-plane elements would already "
-            "be coarser than h_top_m: start the grading beyond the wetted radius"
-        )
-    probes = max(case.run.probe_radii_m, default=0.0)
-    if probes > start:
-        raise CaseError(
-            f"{case.source}: [substrate] grading_start_m = {start!r}: a probe sits at "
-            f"r = {probes:.4g} m, in the graded region"
-        )
+    check_load_extent(case, load)
     return load

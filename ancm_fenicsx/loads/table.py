@@ -10,11 +10,13 @@ tabulates any load;
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
 
 import numba
 import numpy as np
 
+from ancm_fenicsx.config import check_load_table
 from ancm_fenicsx.loads.base import PressureLoad
 
 __all__ = ["TabulatedLoad", "rigid_wall_load", "write_load_table"]
@@ -30,24 +32,21 @@ class TabulatedLoad(PressureLoad):
     * HDF5: datasets ``t_s`` (nt,), ``r_m`` (nr,) and ``p_Pa`` (nt, nr).
 
     Args:
-        t_s: increasing sample times [s], shape (nt,).
-        r_m: increasing sample radii [m], shape (nr,), starting at 0.
+        t_s: increasing sample times [s], shape (nt,), from t >= 0.
+        r_m: increasing sample radii [m], shape (nr,), from r >= 0 (0: the axis).
         p_Pa: pressures [Pa], shape (nt, nr).
+
+    Raises:
+        ValueError: the arrays are not such a table (:func:`ancm_fenicsx.config.
+            check_load_table`, naming the array).
     """
 
     def __init__(self, t_s: np.ndarray, r_m: np.ndarray, p_Pa: np.ndarray):
+        check_load_table(t_s, r_m, p_Pa)  # (ValueError: CaseError is one)
         self.t_s = np.ascontiguousarray(t_s, dtype=float)
         self.r_m = np.ascontiguousarray(r_m, dtype=float)
         self.p_Pa = np.ascontiguousarray(p_Pa, dtype=float)
-        nt, nr = self.t_s.size, self.r_m.size
-        if self.p_Pa.shape != (nt, nr):
-            raise ValueError(f"p_Pa has shape {self.p_Pa.shape}, expected ({nt}, {nr})")
-        if nt < 2 or nr < 2:
-            raise ValueError("a pressure table needs at least 2 times and 2 radii")
-        if np.any(np.diff(self.t_s) <= 0) or np.any(np.diff(self.r_m) <= 0):
-            raise ValueError("table times and radii must be strictly increasing")
-        if not np.all(np.isfinite(self.p_Pa)):
-            raise ValueError("the pressure table holds non-finite values")
+        nr = self.r_m.size
         self.end_time_s = float(self.t_s[-1])
         self._row = np.zeros(nr)
         self._row2 = np.zeros(nr)
@@ -59,27 +58,21 @@ class TabulatedLoad(PressureLoad):
 
     @classmethod
     def from_file(cls, path: str | Path) -> TabulatedLoad:
-        """Read a CSV or HDF5 table (see the class docstring for the layout)."""
+        """Read a CSV or HDF5 table (see the class docstring for the layout).
+
+        Raises:
+            FileNotFoundError: no such file.
+            ValueError: the file is not such a table, naming the file and the dataset, the
+                column or the line.
+        """
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"pressure table {path} does not exist")
-        if path.suffix.lower() in (".h5", ".hdf5"):
-            import h5py
-
-            with h5py.File(path, "r") as f:
-                return cls(f["t_s"][()], f["r_m"][()], f["p_Pa"][()])
-        with path.open(newline="") as f:
-            reader = csv.reader(f)
-            header = [h.strip() for h in next(reader)]
-            if header != ["t_s", "r_m", "p_Pa"]:
-                raise ValueError(f"{path}: header must be 't_s,r_m,p_Pa', found {header}")
-            rows = np.array([[float(v) for v in row] for row in reader if row])
-        t = np.unique(rows[:, 0])
-        r = np.unique(rows[:, 1])
-        if rows.shape[0] != t.size * r.size:
-            raise ValueError(f"{path}: the (t, r) samples do not form a full grid")
-        order = np.lexsort((rows[:, 1], rows[:, 0]))
-        return cls(t, r, rows[order, 2].reshape(t.size, r.size))
+        hdf5 = path.suffix.lower() in (".h5", ".hdf5")
+        try:
+            return cls(*(_read_hdf5(path) if hdf5 else _read_csv(path)))
+        except ValueError as err:
+            raise ValueError(f"{path}: {err}") from None
 
     def _bracket(self, t_s: float) -> tuple[int, float]:
         """The time row k with t_k <= t_s <= t_{k+1}, and the weight of row k + 1."""
@@ -112,6 +105,62 @@ class TabulatedLoad(PressureLoad):
         # every row that can weigh on [t_first, t_end_s]: those up to t_end_s and the next one
         n = int(np.searchsorted(self.t_s, t_end_s, side="right")) + 1
         return float(self._row_support_m[: min(n, self.t_s.size)].max(initial=0.0))
+
+
+_COLUMNS = ("t_s", "r_m", "p_Pa")
+
+
+def _read_hdf5(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The datasets ``t_s``, ``r_m``, ``p_Pa`` of an HDF5 file (ValueError naming what is
+    missing)."""
+    import h5py
+
+    try:
+        f = h5py.File(path, "r")
+    except OSError as err:
+        raise ValueError(f"not an HDF5 file ({err})") from None
+    with f:
+        missing = [k for k in _COLUMNS if not isinstance(f.get(k), h5py.Dataset)]
+        if missing:
+            raise ValueError(f"no dataset {', '.join(missing)} (expected t_s, r_m and p_Pa)")
+        return tuple(np.asarray(f[k][()]) for k in _COLUMNS)
+
+
+def _read_csv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The grid of a CSV table ``t_s,r_m,p_Pa`` (ValueError naming the line or column)."""
+    try:
+        lines = list(csv.reader(io.StringIO(path.read_text())))
+    except (UnicodeDecodeError, csv.Error) as err:
+        raise ValueError(f"not a CSV text file ({err})") from None
+    if not lines:
+        raise ValueError("empty file: expected the header 't_s,r_m,p_Pa' and one row a sample")
+    header = [h.strip() for h in lines[0]]
+    if header != list(_COLUMNS):
+        raise ValueError(f"header must be 't_s,r_m,p_Pa', found {header}")
+    values = []
+    for n, row in enumerate(lines[1:], start=2):
+        if not row:
+            continue
+        try:
+            t, r, p = (float(v) for v in row)
+        except ValueError:
+            raise ValueError(f"line {n}: expected three numbers t_s, r_m, p_Pa, got {row}") from None
+        values.append((t, r, p))
+    rows = np.array(values, dtype=float).reshape(-1, 3)
+    finite = np.isfinite(rows)
+    if not finite.all():
+        column = _COLUMNS[int(np.argmin(finite.all(axis=0)))]
+        line = int(np.argmin(finite.all(axis=1))) + 2
+        raise ValueError(f"{column}: a non-finite value (line {line}); every value must be finite")
+    t, r = np.unique(rows[:, 0]), np.unique(rows[:, 1])
+    pairs = np.unique(rows[:, :2], axis=0).shape[0]
+    if not rows.shape[0] == pairs == t.size * r.size:
+        raise ValueError(
+            f"the (t_s, r_m) samples do not form a full grid: {rows.shape[0]} rows, {pairs} "
+            f"distinct pairs, {t.size} times x {r.size} radii"
+        )
+    order = np.lexsort((rows[:, 1], rows[:, 0]))
+    return t, r, rows[order, 2].reshape(t.size, r.size)
 
 
 @numba.njit(cache=True)
@@ -152,10 +201,18 @@ def rigid_wall_load(path: str | Path, droplet, reynolds_rtol: float = 0.01) -> T
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"rigid-wall table {path} does not exist")
-    with h5py.File(path, "r") as f:
-        if "p_nondim" not in f:
-            raise ValueError(f"{path} is not a rigid-wall table (no p_nondim)")
-        t, r, p = f["t_nondim"][()], f["r_nondim"][()], f["p_nondim"][()]
+    try:
+        f = h5py.File(path, "r")
+    except OSError as err:
+        raise ValueError(f"{path} is not an HDF5 file ({err})") from None
+    with f:
+        names = ("t_nondim", "r_nondim", "p_nondim")
+        missing = [k for k in names if not isinstance(f.get(k), h5py.Dataset)]
+        if missing or "reynolds_number" not in f.attrs:
+            raise ValueError(
+                f"{path} is not a rigid-wall table (no {', '.join(missing or ['reynolds_number'])})"
+            )
+        t, r, p = (np.asarray(f[k][()]) for k in names)
         re_table = float(f.attrs["reynolds_number"])
     R0, U0, rho = droplet.radius_m, droplet.speed_m_s, droplet.density_kg_m3
     re = 2.0 * R0 * U0 / droplet.kinematic_viscosity_m2_s
@@ -164,6 +221,10 @@ def rigid_wall_load(path: str | Path, droplet, reynolds_rtol: float = 0.01) -> T
             f"{path} was made for Re = {re_table:.4g}, the droplet has Re = {re:.4g}: make a "
             "table for this droplet (ancm rigid-wall-table CASE)"
         )
+    try:
+        check_load_table(t, r, p, names)  # (the dimensionless arrays, as the file names them)
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
     return TabulatedLoad(t * (R0 / U0), r * R0, p * (rho * U0**2))
 
 

@@ -141,6 +141,6 @@ register(
         smoothed_force=True,
         relative_cost=2.5,
         line_style="-",
-        check="ancm_fenicsx.models.sph_droplet:check_contact_resolution",
+        check="ancm_fenicsx.config:check_contact_resolution",
     )
 )

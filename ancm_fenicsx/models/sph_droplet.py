@@ -40,57 +40,7 @@ from ancm_fenicsx.substrate.solver import SubstrateState
 if TYPE_CHECKING:
     pass
 
-__all__ = [
-    "INDENTATION_LIMIT",
-    "SPHCoupler",
-    "check_contact_resolution",
-    "indentation_number",
-    "wait_for_root",
-]
-
-
-#: the largest indentation number at which the penalty contact was found stable (below)
-INDENTATION_LIMIT = 0.6
-
-
-def indentation_number(case) -> float:
-    """``(rho U0^2 / E) (dx / h_top)``: how deep one particle's share of the impact pressure
-    indents one face element, against the particle spacing.
-
-    A particle presses ``~ rho U0^2 dx^2`` on a face whose elements (size ``h_top``) deflect by
-    ``~ F / (E h_top)`` under it: relative to ``dx`` that is this number. When it is of order
-    one the face dimples under single particles and the node-to-segment penalty contact gains
-    energy (docs/sph.md, "Contact on soft substrates").
-    """
-    d, s = case.droplet, case.substrate
-    return d.density_kg_m3 * d.speed_m_s**2 / s.youngs_modulus_Pa * case.sph.dx_m / s.h_top_m
-
-
-def check_contact_resolution(case) -> None:
-    """Refuse a coupled run whose indentation number is above :data:`INDENTATION_LIMIT`.
-
-    Measured on case 5 (E = 4740 Pa, rho U0^2 / E = 0.69) and softer variants, to 0.8 ms:
-    energy gain at 0.69 (R0/12 on the 125 um face, lattice and packed droplets, and with an 8
-    times heavier substrate: not an added-mass effect), 0.82 and 1.22 (E = 3000 and 2000 Pa at
-    R0/16); stable at 0.52 (R0/16, to 3 ms), 0.46 and 0.34 (R0/12 on 187.5 and 250 um faces),
-    0.34 (E = 9480 Pa at R0/12).
-
-    Raises:
-        CaseError: with the number, the keys and what works.
-    """
-    from ancm_fenicsx.config import CaseError
-
-    n = indentation_number(case)
-    if n > INDENTATION_LIMIT:
-        s, dx = case.substrate, case.sph.dx_m
-        dx_ok, h_ok = INDENTATION_LIMIT / n * dx, s.h_top_m * n / INDENTATION_LIMIT
-        raise CaseError(
-            f"{case.source}: [sph] dx_m = {dx:.4g} m on [substrate] h_top_m = {s.h_top_m:.4g} m "
-            f"with youngs_modulus_Pa = {s.youngs_modulus_Pa:.4g}: the indentation number "
-            f"(rho U0^2 / E)(dx / h_top) = {n:.2f} is above {INDENTATION_LIMIT}, where the "
-            "penalty contact gains energy (one particle dimples one face element); use "
-            f"[sph] dx_m <= {dx_ok:.4g} m or [substrate] h_top_m >= {h_ok:.4g} m"
-        )
+__all__ = ["SPHCoupler", "wait_for_root"]
 
 
 class SPHCoupler(BaseLoading):

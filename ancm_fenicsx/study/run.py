@@ -25,6 +25,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
+from ancm_fenicsx.io.checkpoint import check_output_folder
 from ancm_fenicsx.io.results import RunResult
 from ancm_fenicsx.models.registry import MODELS
 from ancm_fenicsx.plots import study as F
@@ -200,6 +201,7 @@ def run_study(
     say = print if comm.rank == 0 else (lambda *a, **k: None)
     study = Study.from_file(path).with_command_line(overrides, t_end_s, max_steps)
     out = Path(out)
+    check_output_folder(out)
     wall0 = time.perf_counter()
     kw = dict(
         out=out,

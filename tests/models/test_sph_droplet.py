@@ -152,7 +152,7 @@ def test_energy_gain_stops_every_rank_with_the_reason(shared_tmp, comm, monkeypa
 )
 def test_a_contact_that_dimples_the_face_is_refused_up_front(case, dx_m, refused, capsys, comm):
     from ancm_fenicsx.cli import main as cli_main
-    from ancm_fenicsx.models.sph_droplet import indentation_number
+    from ancm_fenicsx.config import indentation_number
     from ancm_fenicsx.runner import model_for
 
     c = load_case(REPO / f"cases/{case}.toml", [f"sph.dx_m={dx_m}"])
