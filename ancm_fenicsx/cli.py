@@ -17,11 +17,31 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import os
 import sys
 from functools import partial
+from pathlib import Path
 
-__all__ = ["main", "quiet_compiler_logs"]
+__all__ = ["UsageError", "main", "quiet_compiler_logs"]
+
+
+class UsageError(ValueError):
+    """A command line that does not parse (the parser's message, with the command named)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are raised (exit 2 through :func:`main`), not exits:
+    ``main([...])`` returns its exit code to a caller in the same process."""
+
+    def error(self, message: str):
+        raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def _positive(name: str, value: float) -> None:
+    """Refuse a numeric flag that is NaN, infinite, zero or negative."""
+    if not (math.isfinite(value) and value > 0):
+        raise UsageError(f"{name} {value!r}: must be a finite positive number")
 
 
 class _DropInfo(logging.Filter):
@@ -70,7 +90,7 @@ def _add_set(p: argparse.ArgumentParser, metavar: str, example: str) -> None:
 def _parser() -> argparse.ArgumentParser:
     from ancm_fenicsx.models.registry import MODELS
 
-    parser = argparse.ArgumentParser(prog="ancm", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="ancm", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="run one case with one model")
     p.add_argument("case", help="TOML case file (cases/case1.toml ... case5.toml)")
@@ -112,11 +132,18 @@ def _run(args: argparse.Namespace, comm) -> int:
 
 
 def _rigid_wall_table(args: argparse.Namespace, comm) -> int:
-    from ancm_fenicsx.config import load_case
+    from ancm_fenicsx.config import CaseError, load_case
+    from ancm_fenicsx.io.checkpoint import check_output_folder
     from ancm_fenicsx.loads.rigid_wall import make_rigid_wall_table
     from ancm_fenicsx.models.sph_droplet import wait_for_root
+    from ancm_fenicsx.runner import warn
 
     case = load_case(args.case, _shorthands(args))
+    if os.path.isdir(args.out):
+        raise CaseError(f"--out {args.out}: a folder; expected the HDF5 file to write")
+    check_output_folder(Path(args.out).parent)
+    for line in case.warnings:
+        warn(line, comm)
     if comm.rank == 0:  # one droplet, on numba threads over every core; the others sleep
         from sph import use_all_cores
 
@@ -128,11 +155,31 @@ def _rigid_wall_table(args: argparse.Namespace, comm) -> int:
     return 0
 
 
+def _check_flags(args: argparse.Namespace) -> None:
+    """The flags that are not case keys, refused before anything is read (``--t-end`` and
+    ``--max-steps`` are case keys: the case's checks refuse them, naming the key)."""
+    if getattr(args, "sample_interval", None) is not None:
+        _positive("--sample-interval", args.sample_interval)
+    if getattr(args, "ranks_per_run", None) is not None and args.ranks_per_run < 1:
+        raise UsageError(f"--ranks-per-run {args.ranks_per_run}: must be at least 1")
+    if getattr(args, "refine", 0) < 0:
+        raise UsageError(f"--refine {args.refine}: must be >= 0")
+
+
 def main(argv: list[str] | None = None) -> int:
-    """The ``ancm`` console script (every rank under mpirun)."""
+    """The ``ancm`` console script (every rank under mpirun): its exit code (0 complete, 2 bad
+    input, 3 interrupted, 4 an output could not be written)."""
     # ranks waiting in MPI yield the core (the SPH droplet's threads on rank 0 use it meanwhile)
     os.environ.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
-    args = _parser().parse_args(argv)
+    try:
+        args = _parser().parse_args(argv)
+        _check_flags(args)
+    except UsageError as err:
+        from mpi4py import MPI
+
+        if MPI.COMM_WORLD.rank == 0:
+            print(f"error: {err}", file=sys.stderr, flush=True)
+        return 2
     if args.command == "plot":
         from ancm_fenicsx.plots.run import main as plot_main
 

@@ -22,7 +22,11 @@ sentinel of the file format into its meaning, so a :class:`Case` holds no sentin
 * ``[sph] dx_m`` 0 -> ``R0 / 24``; ``sound_speed_m_s`` 0 -> the SPH solver's default.
 
 Values are validated before any MPI collective is reached, so every rank raises the same
-:class:`CaseError` for a bad file.
+:class:`CaseError` for a bad file. The rules that need more than the file are here too, applied
+before the mesh is built: the SPH droplet's Mach number (:data:`MACH_LIMIT`, checked with the
+file), its spacing against the face's elements (:func:`check_contact_resolution`, the ``sph``
+model's check), a load table's arrays (:func:`check_load_table`) and its extent on the face
+(:func:`check_load_extent`). An admissible case's warnings are in :attr:`Case.warnings`.
 """
 
 import copy
@@ -1043,6 +1047,17 @@ def validate_case(raw: Mapping[str, Any], source: str = "<case>") -> Case:
     )
 
 
+def _toml_line(text: str, err: tomllib.TOMLDecodeError) -> str:
+    """The line a TOML error points at (e.g. a key given twice), as ``: 'line'``."""
+    import re
+
+    found = re.search(r"at line (\d+)", str(err))
+    lines = text.splitlines()
+    if found is None or not 1 <= int(found.group(1)) <= len(lines):
+        return ""
+    return f": {lines[int(found.group(1)) - 1].strip()[:80]!r}"
+
+
 def load_case(path: str | Path, overrides: Iterable[str] | Mapping[str, Any] | None = None) -> Case:
     """Read, override and validate a TOML case file.
 
@@ -1061,9 +1076,16 @@ def load_case(path: str | Path, overrides: Iterable[str] | Mapping[str, Any] | N
     if not path.is_file():
         raise CaseError(f"{path}: case file not found")
     try:
-        raw = tomllib.loads(path.read_text())
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as err:
+        raise CaseError(f"{path}: not a readable text file: {err}") from None
+    try:
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise CaseError(f"{path}: not valid TOML: {err}") from None
+        raise CaseError(f"{path}: not valid TOML: {err}{_toml_line(text, err)}") from None
     if overrides:
-        raw = apply_overrides(raw, overrides)
+        try:
+            raw = apply_overrides(raw, overrides)
+        except CaseError as err:
+            raise CaseError(f"{path}: {err}") from None
     return validate_case(raw, str(path))

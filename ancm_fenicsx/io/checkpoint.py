@@ -18,7 +18,9 @@ Every file is written under a temporary name, flushed to the disk and renamed; t
 renamed last, so a checkpoint is complete exactly when its manifest exists and every rank
 file matches its checksum. A restart takes the newest such checkpoint (a damaged one is
 reported and the previous one used) and refuses one whose spec is not the run's. The newest
-``[run] checkpoint_keep`` checkpoints are kept.
+``[run] checkpoint_keep`` checkpoints are kept; the folder is made by the first checkpoint. A
+complete run is known by its ``summary.json`` (:func:`completed_summary`), which a restart
+leaves as it is.
 """
 
 from __future__ import annotations

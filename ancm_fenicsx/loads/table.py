@@ -144,7 +144,7 @@ def _read_csv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         try:
             t, r, p = (float(v) for v in row)
         except ValueError:
-            raise ValueError(f"line {n}: expected three numbers t_s, r_m, p_Pa, got {row}") from None
+            raise ValueError(f"line {n}: expected 3 numbers t_s, r_m, p_Pa, got {row}") from None
         values.append((t, r, p))
     rows = np.array(values, dtype=float).reshape(-1, 3)
     finite = np.isfinite(rows)
@@ -214,6 +214,10 @@ def rigid_wall_load(path: str | Path, droplet, reynolds_rtol: float = 0.01) -> T
             )
         t, r, p = (np.asarray(f[k][()]) for k in names)
         re_table = float(f.attrs["reynolds_number"])
+    try:
+        check_load_table(t, r, p, names)  # (the dimensionless arrays, as the file names them)
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
     R0, U0, rho = droplet.radius_m, droplet.speed_m_s, droplet.density_kg_m3
     re = 2.0 * R0 * U0 / droplet.kinematic_viscosity_m2_s
     if not abs(re / re_table - 1.0) <= reynolds_rtol:
@@ -221,10 +225,6 @@ def rigid_wall_load(path: str | Path, droplet, reynolds_rtol: float = 0.01) -> T
             f"{path} was made for Re = {re_table:.4g}, the droplet has Re = {re:.4g}: make a "
             "table for this droplet (ancm rigid-wall-table CASE)"
         )
-    try:
-        check_load_table(t, r, p, names)  # (the dimensionless arrays, as the file names them)
-    except ValueError as err:
-        raise ValueError(f"{path}: {err}") from None
     return TabulatedLoad(t * (R0 / U0), r * R0, p * (rho * U0**2))
 
 

@@ -34,6 +34,7 @@ class Study:
         case_vary: ``{case name: {"section.key" or alias: values}}``: that case's own sweep
             axes, on top of (and replacing the same keys of) ``vary``, e.g. case 1 also at
             stiffer moduli.
+        source: the study file (named in errors), or ``"<study>"``.
     """
 
     cases: tuple[str, ...]
@@ -43,33 +44,47 @@ class Study:
     model_overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
     case_overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
     case_vary: dict[str, dict[str, tuple[Any, ...]]] = field(default_factory=dict)
+    source: str = field(default="<study>", compare=False)
 
     @classmethod
     def from_file(cls, path: str | Path) -> Study:
         """A study file: ``[study] cases, models``, ``[vary]``, ``[overrides]``,
         ``[model_overrides.MODEL]``, ``[case_overrides.NAME]``, ``[case_vary.NAME]``
-        (``cases/study.toml``); case paths are relative to the study file."""
+        (``cases/study.toml``); case paths are relative to the study file.
+
+        Raises:
+            CaseError: the file is missing or not TOML, or a section or key is not of its
+                type (the file and the key named); :meth:`plan` checks the rest.
+        """
         path = Path(path)
         try:
             raw = tomllib.loads(path.read_text())
-        except (OSError, tomllib.TOMLDecodeError) as err:
-            raise CaseError(f"{path}: {err}") from None
-        sections = {"study", "vary", "overrides", "model_overrides", "case_overrides", "case_vary"}
-        unknown = set(raw) - sections
-        if unknown or "cases" not in raw.get("study", {}):
-            raise CaseError(f"{path}: expected [study] cases = [...] (unknown: {sorted(unknown)})")
-        study = raw["study"]
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+            raise CaseError(f"{path}: not a readable TOML study file: {err}") from None
+        unknown = sorted(set(raw) - set(_SECTIONS))
+        if unknown:
+            raise CaseError(f"{path}: unknown section(s) {unknown} (known: {list(_SECTIONS)})")
+        for name in _SECTIONS:
+            if not isinstance(raw.get(name, {}), dict):
+                raise CaseError(f"{path}: [{name}] must be a table")
+        study = raw.get("study", {})
+        cases = _strings(path, "[study] cases", study.get("cases"))
+        models = _strings(path, "[study] models", study.get("models", list(MODELS)))
+        extra = sorted(set(study) - {"cases", "models"})
+        if extra:
+            raise CaseError(f"{path}: unknown key(s) {extra} in [study] (known: cases, models)")
         return cls(
-            cases=tuple(str(path.parent / c) for c in study["cases"]),
-            models=tuple(study.get("models", MODELS)),
-            vary={k: tuple(v) for k, v in raw.get("vary", {}).items()},
+            cases=tuple(str(path.parent / c) for c in cases),
+            models=tuple(models),
+            vary=_axes_of(path, "[vary]", raw.get("vary", {})),
             overrides=dict(raw.get("overrides", {})),
-            model_overrides=dict(raw.get("model_overrides", {})),
-            case_overrides=dict(raw.get("case_overrides", {})),
+            model_overrides=_tables(path, "model_overrides", raw),
+            case_overrides=_tables(path, "case_overrides", raw),
             case_vary={
-                name: {k: tuple(v) for k, v in axes.items()}
-                for name, axes in raw.get("case_vary", {}).items()
+                name: _axes_of(path, f"[case_vary.{name}]", axes)
+                for name, axes in _tables(path, "case_vary", raw).items()
             },
+            source=str(path),
         )
 
     def with_command_line(
@@ -100,7 +115,9 @@ class Study:
         """The runs (validated: raises :class:`CaseError` before anything runs)."""
         bad = [m for m in (*self.models, *self.model_overrides) if m not in MODELS]
         if bad:
-            raise CaseError(f"unknown model(s) {bad}: choose from {list(MODELS)}")
+            raise CaseError(f"{self.source}: unknown model(s) {bad}: choose from {list(MODELS)}")
+        if not self.cases:
+            raise CaseError(f"{self.source}: [study] cases: no case files")
         axes = self._axes(self.vary)
         specs: list[RunSpec] = []
         names_seen = []
@@ -115,23 +132,25 @@ class Study:
         unknown = sorted((set(self.case_overrides) | set(self.case_vary)) - set(names_seen))
         if unknown:
             raise CaseError(
-                f"overrides for case(s) {unknown}, which the sweep does not have: "
+                f"{self.source}: overrides for case(s) {unknown}, which the sweep does not have: "
                 f"its cases are {names_seen}"
             )
         names = [s.name for s in specs]
         if len(set(names)) != len(names):
-            raise CaseError(f"two runs of the sweep share a name: {sorted(names)}")
+            raise CaseError(f"{self.source}: two runs of the sweep share a name: {sorted(names)}")
         return specs
 
-    @staticmethod
-    def _axes(vary: dict[str, Any]) -> dict[str, list[Any]]:
+    def _axes(self, vary: dict[str, Any]) -> dict[str, list[Any]]:
         """Sweep axes by ``section.key`` (aliases expanded), validated."""
         axes = {ALIASES.get(k, k): list(v) for k, v in vary.items()}
         for key, values in axes.items():
             if "." not in key:
-                raise CaseError(f"sweep parameter {key!r}: expected SECTION.KEY or {list(ALIASES)}")
+                raise CaseError(
+                    f"{self.source}: sweep parameter {key!r}: expected SECTION.KEY or "
+                    f"{list(ALIASES)}"
+                )
             if not values:
-                raise CaseError(f"sweep parameter {key!r}: no values")
+                raise CaseError(f"{self.source}: sweep parameter {key!r}: no values")
         return axes
 
     def _runs_of(self, base: Case, point: dict[str, Any]) -> list[RunSpec]:
@@ -151,3 +170,31 @@ class Study:
             _, case = model_for(model, base.with_overrides(overrides))
             runs.append(RunSpec(label, model, case))
         return runs
+
+
+#: the sections of a study file
+_SECTIONS = ("study", "vary", "overrides", "model_overrides", "case_overrides", "case_vary")
+
+
+def _strings(path: Path, key: str, value: Any) -> list[str]:
+    """``value`` as a list of strings (``key`` named if it is not one)."""
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise CaseError(f"{path}: {key} = {value!r}: expected a list of strings")
+    return value
+
+
+def _tables(path: Path, section: str, raw: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """``[section.NAME]`` tables (``{NAME: {key: value}}``), each checked to be a table."""
+    tables = raw.get(section, {})
+    for name, table in tables.items():
+        if not isinstance(table, dict):
+            raise CaseError(f"{path}: [{section}] {name} = {table!r}: expected a table")
+    return {name: dict(table) for name, table in tables.items()}
+
+
+def _axes_of(path: Path, where: str, table: dict[str, Any]) -> dict[str, tuple[Any, ...]]:
+    """A table of sweep axes ``{key: [values]}`` (``where`` named if a value is no list)."""
+    for key, values in table.items():
+        if not isinstance(values, list):
+            raise CaseError(f"{path}: {where} {key} = {values!r}: expected a list of values")
+    return {key: tuple(values) for key, values in table.items()}

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import h5py
 import numpy as np
+import pytest
 
 from ancm_fenicsx.cli import main as cli_main
 from tests.conftest import REPO
@@ -102,3 +103,27 @@ def test_a_complete_run_leaves_no_empty_checkpoint_folder(shared_tmp, comm):
     assert _run("--out", str(out)) == 0  # (the default interval, 300 s: none written)
     comm.Barrier()
     assert (out / "summary.json").is_file() and not (out / "checkpoints").exists()
+
+
+@pytest.mark.parametrize(
+    "c0, refused, warned",
+    [
+        (0.0, False, False),  # the default, 20 U0 = 40 m/s: Ma = 2 U0 / c0 = 0.1
+        (40.0, False, False),
+        (20.0, False, True),  # Ma 0.2
+        (4.0 / 0.3 * 1.001, False, True),  # just below the limit 0.3
+        (4.0 / 0.3 * 0.999, True, False),  # just above it
+        (1.0, True, False),  # Mach 4 (the input)
+    ],
+)
+def test_the_mach_rule_refuses_above_0_3_and_warns_above_0_1(c0, refused, warned):
+    from ancm_fenicsx.config import CaseError, load_case
+
+    overrides = [f"sph.sound_speed_m_s={c0!r}"]  # case 1: U0 = 2 m/s, the lamella at 4 m/s
+    if refused:
+        with pytest.raises(CaseError, match=r"\[sph\] sound_speed_m_s = .*Mach number 2 U0 / c0"):
+            load_case(CASE1, overrides)
+        return
+    case = load_case(CASE1, overrides)
+    assert bool(case.warnings) == warned
+    assert all("[sph] sound_speed_m_s" in w and CASE1 in w for w in case.warnings)
