@@ -26,6 +26,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
+from ancm_fenicsx.io.checkpoint import check_output_folder
 from ancm_fenicsx.io.results import RunResult
 from ancm_fenicsx.study import comparison as C
 from ancm_fenicsx.study.figures import make_figures
@@ -72,6 +73,7 @@ def run_study(
     say = print if comm.rank == 0 else (lambda *a, **k: None)
     study = Study.from_file(path).with_command_line(overrides, t_end_s, max_steps)
     out = Path(out)
+    check_output_folder(out)
     wall0 = time.perf_counter()
     kw = dict(
         out=out,
