@@ -233,61 +233,9 @@ def warn(message: str, comm: MPI.Comm) -> None:
         print(f"warning: {message}", file=sys.stderr, flush=True)
 
 
-class _Run:
-    """The state of one run between its set-up and its summary."""
-
-    def __init__(
-        self,
-        case: Case,
-        model: Model,
-        pressure: PressureLoad,
-        out: Path,
-        comm: MPI.Comm,
-        verbose: bool,
-        restart: bool = False,
-    ):
-        self.case, self.model, self.pressure, self.out, self.comm = case, model, pressure, out, comm
-        self.rank0 = comm.rank == 0
-        self.verbose = verbose
-        self.say = print if (verbose and self.rank0) else (lambda *a, **k: None)
-        self.wall0 = time.perf_counter()
-        self.solver, self.info = build_solver(case, comm)
-        self._time_step()
-        if self.rank0:
-            out.mkdir(parents=True, exist_ok=True)
-        comm.Barrier()
-        self.lock = RunLock(out, comm)  # a second run on this folder stops here, on every rank
-        try:
-            self._set_up(restart)
-        except BaseException:
-            self.lock.release()
-            raise
-
-    def _set_up(self, restart: bool) -> None:
-        """Checkpoints, loading, outputs; the saved state of a restarted run."""
-        case, comm, out = self.case, self.comm, self.out
-        versions = {"package_version": __version__, "dolfinx_version": dolfinx.__version__}
-        spec = checkpoint_spec(case, self.model.name, comm.size, versions)
-        self.store = CheckpointStore(out, spec, comm, case.run.checkpoint_keep)
-        resumed = self.store.latest(self.say) if restart else None
-        if resumed is None:
-            self.store.clear()  # a run from t = 0: older checkpoints are not its own
-        else:
-            self._adopt_time_step(float(resumed[1]["solver/scalars"][5]))
-        ctx = LoadingContext(
-            case, self.solver.face, comm, out, self.say, self.pressure, self.solver.symmetry_factor
-        )
-        self.loading: Loading = self.model.make_loading(ctx)
-        self.history = self._history() if self.rank0 else None
-        fields_done = None if resumed is None else resumed[1]["run/field_times_s"].size
-        self.fields = FieldOutputs(self.solver, case, out, resume_count=fields_done)
-        self.n0, self.energy_ref, self.restarted_at = 0, 0.0, None
-        # wall-clock seconds (all, loop) of the processes before this one: a restart adds them
-        self.wall_before_s, self.loop_wall_before_s = 0.0, 0.0
-        self.checkpoints = {"count": 0, "bytes": 0, "seconds": 0.0}
-        self._write_failure: str | None = None
-        if resumed is not None:
-            self._restore(*resumed)
+class _RunCheckpoints:
+    """Checkpoints of a run: when one is due, writing it, stopping with one, continuing from one
+    (a part of :class:`_Run`)."""
 
     def _adopt_time_step(self, saved_dt_s: float) -> None:
         """Continue with the checkpoint's automatic step: the power iteration that estimates
@@ -298,11 +246,6 @@ class _Run:
         self.solver.set_time_step(saved_dt_s)  # (checks it against the stable limit again)
         self.dt = saved_dt_s
         self.n_steps = self._step_count(saved_dt_s)
-
-    def _step_count(self, dt_s: float) -> int:
-        """Steps of ``dt_s`` to ``[run] end_time_s``, capped by ``[run] max_steps``."""
-        n = int(math.ceil(self.case.run.end_time_s / dt_s - 1e-9))
-        return n if self.case.run.max_steps is None else min(n, self.case.run.max_steps)
 
     def _restore(self, step: int, arrays: dict[str, np.ndarray]) -> None:
         """Continue from a checkpoint (collective: a state one rank cannot take stops all)."""
@@ -327,141 +270,6 @@ class _Run:
         self.wall_before_s, self.loop_wall_before_s = arrays.get("run/wall_s", (math.nan,) * 2)
         self.fields.restore(arrays["run/field_times_s"])
         self.say(f"  restarted from the checkpoint after step {step} (t = {self.solver.t_s:.6g} s)")
-
-    def _time_step(self) -> None:
-        case, solver, info, st = self.case, self.solver, self.info, self.solver.stable
-        mat = solver.material
-        self.say(
-            f"[{self.model.name}] {case.case.name}: {info.describe()}, "
-            f"{solver.n_dofs_global:,} dofs on {self.comm.size} rank(s)"
-        )
-        dt = case.run.dt_s or min(
-            solver.default_time_step(case.run.dt_safety), case.run.max_dt_s or math.inf
-        )
-        solver.set_time_step(dt)  # refuses a step above the limit, on every rank alike
-        t_end = case.run.end_time_s
-        self.n_steps = self._step_count(dt)
-        if self.n_steps > _MAX_STEPS:  # (the history is held in memory: refuse, do not crash)
-            raise CaseError(
-                f"{case.source}: [run] end_time_s = {t_end!r}: {self.n_steps:.3g} steps of "
-                f"{dt:.3g} s, more than {_MAX_STEPS:.0e}; shorten the run or cap [run] max_steps"
-            )
-        self.dt = dt
-        self.say(
-            f"  c_p = {mat.p_wave_speed_m_s:.4g} m/s, c_s = {mat.s_wave_speed_m_s:.4g} m/s, "
-            f"h_min = {st.h_min_m * 1e6:.1f} um; stable step 2/omega_max = {st.power_s:.4g} s "
-            f"(h/c_p = {st.courant_s:.4g} s, Gershgorin {st.gershgorin_s:.4g} s); dt = "
-            f"{dt:.4g} s, {self.n_steps} steps to {self.n_steps * dt:.4g} s"
-        )
-
-    def _history(self) -> HistoryWriter:
-        attrs = dict(self.case.flat())
-        attrs.update(
-            model=self.model.name,
-            ranks=self.comm.size,
-            package_version=__version__,
-            dolfinx_version=dolfinx.__version__,
-            quarter=self.solver.quarter,
-            dt_s=self.dt,
-            n_steps=self.n_steps,
-            n_cells=self.info.n_cells_global,
-            n_dofs=self.solver.n_dofs_global,
-            time_origin_s=self.loading.time_origin_s,
-            sign_convention="z points into the substrate; positive u_z is a depression",
-            case_file=str(self.case.source),
-        )
-        attrs.update(self.loading.attributes())
-        return HistoryWriter(
-            self.out / "history.h5",
-            self.n_steps + 1,
-            np.asarray(self.case.run.probe_radii_m),
-            attrs,
-            extra_series=self.loading.series_units(),
-        )
-
-    def execute(self) -> dict[str, Any]:
-        """The time loop, then the summary (raises :class:`RunInterrupted` if it stopped,
-        :class:`OutputWriteError` if an output could not be written)."""
-        try:
-            status, message = self._loop()
-            self.fields.close()
-            self.loading.close()
-            summary = self._summary_or_error(status, message) if self.rank0 else {}
-            summary = self.comm.bcast(summary, root=0)
-        finally:
-            self.lock.release()
-        if summary["status"] == "write-error":
-            raise OutputWriteError(errno.EIO, summary["message"])
-        if not summary["complete"]:
-            if self.rank0:
-                print(
-                    f"[{self.model.name}] INCOMPLETE: {summary['message']}; partial outputs in "
-                    f"{self.out}",
-                    flush=True,
-                )
-            raise RunInterrupted(summary["message"])
-        return summary
-
-    def _summary_or_error(self, status: str, message: str) -> dict[str, Any]:
-        """Rank 0: the summary, or the write error that kept it from being written."""
-        if self._write_failure is not None:
-            status, message = "write-error", self._write_failure
-        try:
-            return self._summary(status, message)
-        except OSError as err:
-            return {"status": "write-error", "complete": False, "message": _io_message(err)}
-
-    def _output_times(self) -> list[float]:
-        """The case's field output times after first contact, within the run, but those
-        written before the checkpoint a restarted run continues from; those beyond the run's
-        end are named in a warning."""
-        t0, t_last = self.loading.time_origin_s, self.n_steps * self.dt + 1e-15
-        given = self.case.run.output_times_s
-        late = [t for t in given if t + t0 > t_last]
-        if late:
-            after = " after first contact" if t0 else ""
-            warn(
-                f"{self.case.source}: [run] output_times_s: {', '.join(f'{t:.6g}' for t in late)} "
-                f"s beyond the run's end at {t_last - t0:.6g} s{after}: not written",
-                self.comm,
-            )
-        times = sorted(t + t0 for t in given if t + t0 <= t_last)
-        return times[len(self.fields.times_s) :]
-
-    def _loop(self) -> tuple[str, str]:
-        solver, loading, history = self.solver, self.loading, self.history
-        analytical = AnalyticalLoad.from_case(self.case).force_N  # eq. (4), the reference
-        height = self.case.substrate.height_m
-        output_times = self._output_times()
-        if self.n0 == 0:
-            solver.set_initial_state()
-        flush_every = max(1, self.n_steps // 10)
-        self.loop0 = self._last_print = self._last_checkpoint = time.perf_counter()
-        energy_ref = self.energy_ref
-        with StopFlag() as flag:
-            for n in range(self.n0, self.n_steps + 1):
-                while output_times and solver.t_s >= output_times[0] - 1e-12:
-                    output_times.pop(0)
-                    self.fields.write(solver.t_s)
-                    loading.write_output(solver.t_s)
-                f = loading.nodal_force(solver.state)
-                # a loading's failure may be known to one rank only: it stops every rank
-                # through the step's own reduction, and that rank reports why
-                failure = loading.failure() or self._write_failure
-                stop = flag.raised or failure is not None
-                diag = solver.step(f, stop=stop, checkpoint=self._checkpoint_due())
-                if self.rank0:
-                    self._record(history, diag, float(analytical(diag.time_s)))
-                energy_ref = max(energy_ref, abs(diag.external_work_J))
-                end = health_check(n, diag, solver.probe_uz, energy_ref, height, failure)
-                if end is None and diag.checkpoint_requested:
-                    end = self._checkpoint(n + 1, energy_ref)
-                if end is not None:
-                    return self._stopped(end, n + 1, energy_ref)
-                if self.rank0 and n % flush_every == 0 and n > 0:
-                    self._flush()
-                self._progress(n, diag)
-        return "complete", ""
 
     def _checkpoint_due(self) -> bool:
         """Rank 0's wall clock says a checkpoint is due (the step's reduction tells all)."""
@@ -514,14 +322,35 @@ class _Run:
             message += f"; checkpoint after step {n_done} written: continue with --restart"
         return status, message
 
-    def _flush(self) -> None:
-        """Rank 0: write the history's new rows; a write error stops the run at the next
-        step (through the step's reduction), not here."""
-        try:
-            self.history.flush()
-        except OSError as err:
-            if self._write_failure is None:
-                self._write_failure = _io_message(err)
+
+class _RunRecords:
+    """What a run records and reports: the history, its rows, the progress lines and the summary
+    (a part of :class:`_Run`)."""
+
+    def _history(self) -> HistoryWriter:
+        attrs = dict(self.case.flat())
+        attrs.update(
+            model=self.model.name,
+            ranks=self.comm.size,
+            package_version=__version__,
+            dolfinx_version=dolfinx.__version__,
+            quarter=self.solver.quarter,
+            dt_s=self.dt,
+            n_steps=self.n_steps,
+            n_cells=self.info.n_cells_global,
+            n_dofs=self.solver.n_dofs_global,
+            time_origin_s=self.loading.time_origin_s,
+            sign_convention="z points into the substrate; positive u_z is a depression",
+            case_file=str(self.case.source),
+        )
+        attrs.update(self.loading.attributes())
+        return HistoryWriter(
+            self.out / "history.h5",
+            self.n_steps + 1,
+            np.asarray(self.case.run.probe_radii_m),
+            attrs,
+            extra_series=self.loading.series_units(),
+        )
 
     def _record(self, history: HistoryWriter, diag: StepDiagnostics, analytical_N: float):
         history.append(
@@ -538,6 +367,15 @@ class _Run:
         )
         history.append_extra(self.loading.record())
 
+    def _flush(self) -> None:
+        """Rank 0: write the history's new rows; a write error stops the run at the next
+        step (through the step's reduction), not here."""
+        try:
+            self.history.flush()
+        except OSError as err:
+            if self._write_failure is None:
+                self._write_failure = _io_message(err)
+
     def _progress(self, n: int, diag: StepDiagnostics) -> None:
         now = time.perf_counter()
         if not (self.verbose and self.rank0):
@@ -552,6 +390,15 @@ class _Run:
             f"F_surface = {diag.force_surface_N:.4g} N",
             flush=True,
         )
+
+    def _summary_or_error(self, status: str, message: str) -> dict[str, Any]:
+        """Rank 0: the summary, or the write error that kept it from being written."""
+        if self._write_failure is not None:
+            status, message = "write-error", self._write_failure
+        try:
+            return self._summary(status, message)
+        except OSError as err:
+            return {"status": "write-error", "complete": False, "message": _io_message(err)}
 
     def _summary(self, status: str, message: str) -> dict[str, Any]:
         """Rank 0: flush the history and write ``summary.json``."""
@@ -623,3 +470,166 @@ class _Run:
             f"energy balance error {summary['energy_balance_error']:.2e}; outputs in {self.out}"
         )
         return summary
+
+
+class _Run(_RunCheckpoints, _RunRecords):
+    """The state of one run between its set-up and its summary."""
+
+    def __init__(
+        self,
+        case: Case,
+        model: Model,
+        pressure: PressureLoad,
+        out: Path,
+        comm: MPI.Comm,
+        verbose: bool,
+        restart: bool = False,
+    ):
+        self.case, self.model, self.pressure, self.out, self.comm = case, model, pressure, out, comm
+        self.rank0 = comm.rank == 0
+        self.verbose = verbose
+        self.say = print if (verbose and self.rank0) else (lambda *a, **k: None)
+        self.wall0 = time.perf_counter()
+        self.solver, self.info = build_solver(case, comm)
+        self._time_step()
+        if self.rank0:
+            out.mkdir(parents=True, exist_ok=True)
+        comm.Barrier()
+        self.lock = RunLock(out, comm)  # a second run on this folder stops here, on every rank
+        try:
+            self._set_up(restart)
+        except BaseException:
+            self.lock.release()
+            raise
+
+    def _set_up(self, restart: bool) -> None:
+        """Checkpoints, loading, outputs; the saved state of a restarted run."""
+        case, comm, out = self.case, self.comm, self.out
+        versions = {"package_version": __version__, "dolfinx_version": dolfinx.__version__}
+        spec = checkpoint_spec(case, self.model.name, comm.size, versions)
+        self.store = CheckpointStore(out, spec, comm, case.run.checkpoint_keep)
+        resumed = self.store.latest(self.say) if restart else None
+        if resumed is None:
+            self.store.clear()  # a run from t = 0: older checkpoints are not its own
+        else:
+            self._adopt_time_step(float(resumed[1]["solver/scalars"][5]))
+        ctx = LoadingContext(
+            case, self.solver.face, comm, out, self.say, self.pressure, self.solver.symmetry_factor
+        )
+        self.loading: Loading = self.model.make_loading(ctx)
+        self.history = self._history() if self.rank0 else None
+        fields_done = None if resumed is None else resumed[1]["run/field_times_s"].size
+        self.fields = FieldOutputs(self.solver, case, out, resume_count=fields_done)
+        self.n0, self.energy_ref, self.restarted_at = 0, 0.0, None
+        # wall-clock seconds (all, loop) of the processes before this one: a restart adds them
+        self.wall_before_s, self.loop_wall_before_s = 0.0, 0.0
+        self.checkpoints = {"count": 0, "bytes": 0, "seconds": 0.0}
+        self._write_failure: str | None = None
+        if resumed is not None:
+            self._restore(*resumed)
+
+    def _step_count(self, dt_s: float) -> int:
+        """Steps of ``dt_s`` to ``[run] end_time_s``, capped by ``[run] max_steps``."""
+        n = int(math.ceil(self.case.run.end_time_s / dt_s - 1e-9))
+        return n if self.case.run.max_steps is None else min(n, self.case.run.max_steps)
+
+    def _time_step(self) -> None:
+        case, solver, info, st = self.case, self.solver, self.info, self.solver.stable
+        mat = solver.material
+        self.say(
+            f"[{self.model.name}] {case.case.name}: {info.describe()}, "
+            f"{solver.n_dofs_global:,} dofs on {self.comm.size} rank(s)"
+        )
+        dt = case.run.dt_s or min(
+            solver.default_time_step(case.run.dt_safety), case.run.max_dt_s or math.inf
+        )
+        solver.set_time_step(dt)  # refuses a step above the limit, on every rank alike
+        t_end = case.run.end_time_s
+        self.n_steps = self._step_count(dt)
+        if self.n_steps > _MAX_STEPS:  # (the history is held in memory: refuse, do not crash)
+            raise CaseError(
+                f"{case.source}: [run] end_time_s = {t_end!r}: {self.n_steps:.3g} steps of "
+                f"{dt:.3g} s, more than {_MAX_STEPS:.0e}; shorten the run or cap [run] max_steps"
+            )
+        self.dt = dt
+        self.say(
+            f"  c_p = {mat.p_wave_speed_m_s:.4g} m/s, c_s = {mat.s_wave_speed_m_s:.4g} m/s, "
+            f"h_min = {st.h_min_m * 1e6:.1f} um; stable step 2/omega_max = {st.power_s:.4g} s "
+            f"(h/c_p = {st.courant_s:.4g} s, Gershgorin {st.gershgorin_s:.4g} s); dt = "
+            f"{dt:.4g} s, {self.n_steps} steps to {self.n_steps * dt:.4g} s"
+        )
+
+    def execute(self) -> dict[str, Any]:
+        """The time loop, then the summary (raises :class:`RunInterrupted` if it stopped,
+        :class:`OutputWriteError` if an output could not be written)."""
+        try:
+            status, message = self._loop()
+            self.fields.close()
+            self.loading.close()
+            summary = self._summary_or_error(status, message) if self.rank0 else {}
+            summary = self.comm.bcast(summary, root=0)
+        finally:
+            self.lock.release()
+        if summary["status"] == "write-error":
+            raise OutputWriteError(errno.EIO, summary["message"])
+        if not summary["complete"]:
+            if self.rank0:
+                print(
+                    f"[{self.model.name}] INCOMPLETE: {summary['message']}; partial outputs in "
+                    f"{self.out}",
+                    flush=True,
+                )
+            raise RunInterrupted(summary["message"])
+        return summary
+
+    def _output_times(self) -> list[float]:
+        """The case's field output times after first contact, within the run, but those
+        written before the checkpoint a restarted run continues from; those beyond the run's
+        end are named in a warning."""
+        t0, t_last = self.loading.time_origin_s, self.n_steps * self.dt + 1e-15
+        given = self.case.run.output_times_s
+        late = [t for t in given if t + t0 > t_last]
+        if late:
+            after = " after first contact" if t0 else ""
+            warn(
+                f"{self.case.source}: [run] output_times_s: {', '.join(f'{t:.6g}' for t in late)} "
+                f"s beyond the run's end at {t_last - t0:.6g} s{after}: not written",
+                self.comm,
+            )
+        times = sorted(t + t0 for t in given if t + t0 <= t_last)
+        return times[len(self.fields.times_s) :]
+
+    def _loop(self) -> tuple[str, str]:
+        solver, loading, history = self.solver, self.loading, self.history
+        analytical = AnalyticalLoad.from_case(self.case).force_N  # eq. (4), the reference
+        height = self.case.substrate.height_m
+        output_times = self._output_times()
+        if self.n0 == 0:
+            solver.set_initial_state()
+        flush_every = max(1, self.n_steps // 10)
+        self.loop0 = self._last_print = self._last_checkpoint = time.perf_counter()
+        energy_ref = self.energy_ref
+        with StopFlag() as flag:
+            for n in range(self.n0, self.n_steps + 1):
+                while output_times and solver.t_s >= output_times[0] - 1e-12:
+                    output_times.pop(0)
+                    self.fields.write(solver.t_s)
+                    loading.write_output(solver.t_s)
+                f = loading.nodal_force(solver.state)
+                # a loading's failure may be known to one rank only: it stops every rank
+                # through the step's own reduction, and that rank reports why
+                failure = loading.failure() or self._write_failure
+                stop = flag.raised or failure is not None
+                diag = solver.step(f, stop=stop, checkpoint=self._checkpoint_due())
+                if self.rank0:
+                    self._record(history, diag, float(analytical(diag.time_s)))
+                energy_ref = max(energy_ref, abs(diag.external_work_J))
+                end = health_check(n, diag, solver.probe_uz, energy_ref, height, failure)
+                if end is None and diag.checkpoint_requested:
+                    end = self._checkpoint(n + 1, energy_ref)
+                if end is not None:
+                    return self._stopped(end, n + 1, energy_ref)
+                if self.rank0 and n % flush_every == 0 and n > 0:
+                    self._flush()
+                self._progress(n, diag)
+        return "complete", ""

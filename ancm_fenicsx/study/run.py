@@ -84,15 +84,7 @@ def run_study(
         strict=False,
     )
     results = sweep(study.plan(), **kw)
-    for _ in range(refine):
-        E_new = _refinement(results) if comm.rank == 0 else None
-        E_new = comm.bcast(E_new, root=0)
-        if E_new is None:
-            break
-        say(f"[study] refining: the first case at E = {E_new:,.0f} Pa")
-        one = dataclasses.replace(study, cases=study.cases[:1], vary={"E": (E_new,)}, case_vary={})
-        one = dataclasses.replace(one, case_overrides=_first_only(study, one))
-        results += sweep(one.plan(), **kw)
+    results += _refined(study, results, refine, comm, say, kw)
     incomplete = [r.name for r in results if not r.complete]
     if comm.rank == 0:
         groups: dict[str, dict[str, RunResult]] = {}
@@ -120,6 +112,22 @@ def run_study(
             say(f"[study] incomplete runs (left out of the figures): {', '.join(incomplete)}")
     comm.Barrier()
     return 3 if incomplete else 0
+
+
+def _refined(study: Study, results: list[RunResult], refine: int, comm, say, kw) -> list:
+    """Up to ``refine`` runs of the first case, each at the geometric mean of the two sampled
+    moduli that bracket the initial-elevation crossing (collective)."""
+    more: list[RunResult] = []
+    for _ in range(refine):
+        E_new = _refinement(results + more) if comm.rank == 0 else None
+        E_new = comm.bcast(E_new, root=0)
+        if E_new is None:
+            break
+        say(f"[study] refining: the first case at E = {E_new:,.0f} Pa")
+        one = dataclasses.replace(study, cases=study.cases[:1], vary={"E": (E_new,)}, case_vary={})
+        one = dataclasses.replace(one, case_overrides=_first_only(study, one))
+        more += sweep(one.plan(), **kw)
+    return more
 
 
 def _first_only(study: Study, one: Study) -> dict:
