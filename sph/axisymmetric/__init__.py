@@ -1,0 +1,31 @@
+"""The axisymmetric SPH droplet: rings of particles in the meridian plane ``(r, z)``.
+
+A second droplet geometry beside the 3D one, for normal impacts. The same Tait EOS,
+delta-SPH, viscosity, kick-drift-kick integrator, time-step rule and
+:class:`sph.SPHParameters` as the 3D droplet; the hoop terms of the continuity and momentum
+equations, mirror particles across the axis and a 2D Wendland C2 kernel. Modules:
+
+* :mod:`sph.axisymmetric.kernel` - the 2D Wendland C2 kernel,
+* :mod:`sph.axisymmetric.equations` - continuity, momentum and viscosity with the hoop
+  terms and the mirror particles,
+* :mod:`sph.axisymmetric.droplet` - the initial droplet (concentric semicircular arcs),
+* :mod:`sph.axisymmetric.solver` - :class:`AxisymmetricDropletSolver`,
+* :mod:`sph.axisymmetric.contact` - ring / segment penalty contact,
+* :mod:`sph.axisymmetric.rigid` - :func:`run_rigid_wall_axisymmetric`.
+
+See docs/sph_axisymmetric.md.
+"""
+
+from .contact import compute_segment_contact, flat_wall_line
+from .droplet import make_axisymmetric_droplet, semicircle_arcs
+from .rigid import run_rigid_wall_axisymmetric
+from .solver import AxisymmetricDropletSolver
+
+__all__ = [
+    "AxisymmetricDropletSolver",
+    "compute_segment_contact",
+    "flat_wall_line",
+    "make_axisymmetric_droplet",
+    "semicircle_arcs",
+    "run_rigid_wall_axisymmetric",
+]

@@ -1,0 +1,317 @@
+r"""Axisymmetric weakly-compressible SPH equations in the meridian plane ``(r, z)``.
+
+Each particle ``i`` at ``(r_i, z_i)``, ``r_i > 0``, is a ring of mass ``m_i`` (constant) and
+density ``rho_i``. Its *areal mass* is ``mu_i = m_i / (2 pi r_i) = rho_i dA_i`` and its area
+``A_i = mu_i / rho_i``; ``P = p / rho^2``, ``q = P / (2 pi r)`` (so ``m_j q_j = mu_j P_j``),
+``grad_i W_ij = F_ij x_ij`` with the 2D Wendland C2 kernel (:mod:`sph.axisymmetric.kernel`).
+The sums run over the real neighbours ``j`` *and* their mirror images ``j'`` across the axis,
+at ``(-r_j, z_j)`` with ``v_r`` reflected, the same ring (the axis treatment, below).
+
+**Continuity** (Omang, Borve & Trulsen 2006, eq. 12; Huang et al. 2022): the 3D divergence is
+the 2D one plus the hoop term,
+
+.. math::
+
+    \frac{d\rho_i}{dt} = \sum_j \mu_j\, \mathbf{v}_{ij}\cdot\nabla_i W_{ij}
+    - \rho_i \frac{v_{r,i}}{r_i} + D_i, \qquad
+    D_i = \delta h c_0 \Big[ 2 \sum_j (\rho_j - \rho_i)(-F_{ij}) A_j
+    + \frac{1}{r_i} \sum_j A_j (\rho_j - \rho_i) F_{ij} r_{ij} \Big],
+
+the first sum the 3D droplet's ``sum_j m_j v_ij . grad W`` with the areal masses, ``D_i`` the
+Molteni & Colagrossi (2009) diffusion of :func:`sph.equations.delta_sph_pair` plus its hoop
+part, so that ``D`` approximates ``delta h c0`` times the 3D Laplacian of ``rho`` as in 3D.
+
+**Momentum.** Axial component in the Lagrangian form of Garcia-Senz, Relano, Cabezon & Bravo
+(MNRAS 392, 2009, eq. 21), which conserves the z momentum exactly (the pair coefficient
+``m_i m_j (q_i + q_j)`` is symmetric):
+
+.. math::
+
+    \dot v_{z,i} = -\sum_j m_j (q_i + q_j) F_{ij} z_{ij}
+    = -\sum_j \mu_j \Big(\frac{r_j}{r_i} P_i + P_j\Big) F_{ij} z_{ij}.
+
+Radial component in the 2D symmetric form of the cylindrical ``-(1/rho) dp/dr`` (no hoop term:
+the cylindrical pressure gradient has none):
+
+.. math:: \dot v_{r,i} = -\sum_j \mu_j (P_i + P_j) F_{ij} r_{ij}.
+
+Garcia-Senz's radial equation is ``-sum_j m_j (q_i + q_j) F r_ij + p_i / (rho_i r_i)``: its hoop
+term cancels ``-q_i sum_j m_j F r_ij`` only where ``sum_j m_j grad W`` is the gradient of
+``2 pi r rho``; within ``2h`` of the axis that field is ``2 pi |r| rho`` for the mirror
+particles, whose kink leaves a residual of order ``p / (rho r)`` (they correct the kernel
+there instead). Written with the areal masses every sum is an ordinary 2D SPH sum of a field
+that is smooth across the axis (``rho`` and ``p`` even, ``v_r`` odd), so the mirrors make it
+exact to the kernel's order there. The radial momentum of rings is not a conserved quantity,
+so the radial form loses nothing.
+
+**Viscosity**: Morris, Fox & Zhu (1997) in the conservative form of Cleary & Monaghan (1999)
+for the 3D Laplacian of an axisymmetric field, ``(1/r) div_2(r grad_2 v) - (v_r / r^2) e_r``:
+
+.. math::
+
+    \dot{\mathbf v}_i \mathrel{+}= \nu \sum_j \mu_j \Big(\frac{1}{\rho_i} + \frac{1}{\rho_j}\Big)
+    \frac{r_i + r_j}{2 r_i} \frac{F_{ij} |\mathbf x_{ij}|^2}{|\mathbf x_{ij}|^2 + \eta^2}
+    \mathbf v_{ij} - \nu \frac{v_{r,i}}{r_i^2} \mathbf e_r,
+
+(``r_j`` the ring's radius, also for a mirror); ``m_i`` times the pair factor is symmetric, so
+the axial viscous force conserves the z momentum. Optional Monaghan (1992) artificial viscosity
+with the symmetric coefficient ``m_j Pi_ij / (pi (r_i + r_j))``.
+
+**Axis.** Mirror particles (Omang et al. 2006, section 3.2; Huang et al. 2022): a mirror of
+``j`` is within ``2h`` of ``i`` only if ``j`` itself is (``r_i + r_j >= |r_i - r_j|``), so the
+mirrors come from the same Verlet lists, plus each particle's own mirror at ``2 r_i``; no ghost
+arrays are kept. Particles stay at ``r >= 0`` (a particle that drifts across the axis is
+reflected, :func:`reflect_at_axis`).
+
+References: S. Omang, S. Borve and J. Trulsen, J. Comput. Phys. 213 (2006) 391-412;
+D. Garcia-Senz, A. Relano, R. M. Cabezon and E. Bravo, MNRAS 392 (2009) 346-360;
+P. W. Cleary and J. J. Monaghan, J. Comput. Phys. 148 (1999) 227-264; J. P. Morris,
+P. J. Fox and Y. Zhu, J. Comput. Phys. 136 (1997) 214-226; D. Molteni and A. Colagrossi,
+Comput. Phys. Commun. 180 (2009) 861-872; Z. Huang et al., "An axisymmetric SPH model for
+water entry", Ocean Eng. (2022); J. J. Monaghan, Annu. Rev. Astron. Astrophys. 30 (1992)
+543-574.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+from numba import njit, prange
+
+from .kernel import wendland_c2_2d_gradient_constant, wendland_c2_2d_gradient_factor
+
+__all__ = [
+    "AxisymmetricConstants",
+    "continuity_rates_into",
+    "momentum_rates_into",
+    "reflect_at_axis",
+]
+
+TWO_PI = 2.0 * math.pi
+
+
+class AxisymmetricConstants:
+    """Scalars of the axisymmetric passes, as a tuple of floats for the compiled loops.
+
+    Args:
+        h_m: Smoothing length (m).
+        c0_m_s: Numerical sound speed (m/s).
+        nu_m2_s: Kinematic viscosity (m^2/s).
+        delta: delta-SPH coefficient.
+        alpha: Monaghan artificial-viscosity coefficient (0 = off).
+    """
+
+    def __init__(self, h_m: float, c0_m_s: float, nu_m2_s: float, delta: float, alpha: float):
+        self.h_m = float(h_m)
+        self.c0_m_s = float(c0_m_s)
+        self.nu_m2_s = float(nu_m2_s)
+        self.delta = float(delta)
+        self.alpha = float(alpha)
+
+    def as_tuple(self) -> tuple[float, float, float, float, float]:
+        """``(h, c0, nu, delta, alpha)``."""
+        return (self.h_m, self.c0_m_s, self.nu_m2_s, self.delta, self.alpha)
+
+
+@njit(error_model="numpy")
+def _continuity_row(i, nbr_i, n_i, x, v, rho, m, h, c0, delta):
+    # d rho_i / dt over the list of i and its own mirror (t == n_i): real pair, then mirror.
+    r2max = 4.0 * h * h
+    inv_h = 1.0 / h
+    gc = wendland_c2_2d_gradient_constant(h)
+    ri = x[i, 0]
+    zi = x[i, 2]
+    vri = v[i, 0]
+    vzi = v[i, 2]
+    rhoi = rho[i]
+    s_rho = 0.0
+    s_dif = 0.0
+    s_grad = 0.0
+    for t in range(n_i + 1):
+        j = np.int64(nbr_i[t]) if t < n_i else np.int64(i)  # (prange's i is unsigned)
+        rj = x[j, 0]
+        mu_j = m[j] / (TWO_PI * rj)
+        a_j = mu_j / rho[j]
+        drho = rho[j] - rhoi
+        dz = zi - x[j, 2]
+        dvz = vzi - v[j, 2]
+        if j != i:
+            dr = ri - rj
+            r2 = dr * dr + dz * dz
+            if r2 < r2max:
+                f = wendland_c2_2d_gradient_factor(r2, inv_h, gc)
+                s_rho += mu_j * ((vri - v[j, 0]) * f * dr + dvz * f * dz)
+                s_dif += drho * (-f) * a_j
+                s_grad += a_j * drho * f * dr
+        dr = ri + rj  # the mirror j' at (-r_j, z_j), velocity (-v_rj, v_zj)
+        r2 = dr * dr + dz * dz
+        if r2 < r2max:
+            f = wendland_c2_2d_gradient_factor(r2, inv_h, gc)
+            s_rho += mu_j * ((vri + v[j, 0]) * f * dr + dvz * f * dz)
+            s_dif += drho * (-f) * a_j
+            s_grad += a_j * drho * f * dr
+    coef = delta * h * c0
+    return s_rho - rhoi * vri / ri + coef * (2.0 * s_dif + s_grad / ri)
+
+
+@njit(parallel=True, error_model="numpy")
+def _continuity_pass(x, v, rho, m, nbr, count, h, c0, delta, drho):
+    for i in prange(x.shape[0]):
+        drho[i] = _continuity_row(i, nbr[i], count[i], x, v, rho, m, h, c0, delta)
+
+
+def continuity_rates_into(
+    x_m: npt.NDArray[np.float64],
+    v_m_s: npt.NDArray[np.float64],
+    rho_kg_m3: npt.NDArray[np.float64],
+    mass_kg: npt.NDArray[np.float64],
+    nbr: npt.NDArray[np.int32],
+    count: npt.NDArray[np.int64],
+    constants: AxisymmetricConstants,
+    out: npt.NDArray[np.float64],
+) -> None:
+    """Density rate of every particle (module docstring, continuity) into ``out`` (kg/m^3/s).
+
+    Args:
+        x_m: Positions ``(r, 0, z)`` (m), shape (N, 3), ``r > 0``.
+        v_m_s: Velocities ``(v_r, 0, v_z)`` (m/s), shape (N, 3).
+        rho_kg_m3: Densities (kg/m^3), shape (N,).
+        mass_kg: Ring masses (kg), shape (N,).
+        nbr: Verlet lists (self excluded, radius at least ``2h``), shape (N, capacity).
+        count: List lengths, shape (N,).
+        constants: :class:`AxisymmetricConstants` (``h``, ``c0``, ``delta`` read).
+        out: Output, shape (N,).
+    """
+    c = constants
+    _continuity_pass(x_m, v_m_s, rho_kg_m3, mass_kg, nbr, count, c.h_m, c.c0_m_s, c.delta, out)
+
+
+@njit(inline="always")
+def _pair_acceleration(mu_j, m_j, pr_i, pr_j, q_i, q_j, visc, av, f, dr, dz, dvr, dvz):
+    # (a_r, a_z) of one real or mirror pair: pressure (radial 2D form, axial Lagrangian
+    # form), viscosity (factor visc multiplies v_ij), artificial viscosity av (multiplies
+    # grad W: -m_j Pi_ij / (pi (r_i + r_j)), positive on approach).
+    fv = visc * f
+    ar = -mu_j * (pr_i + pr_j) * f * dr + av * f * dr + fv * dvr
+    az = -m_j * (q_i + q_j) * f * dz + av * f * dz + fv * dvz
+    return ar, az
+
+
+@njit(error_model="numpy")
+def _momentum_row(i, nbr_i, n_i, x, v, rho, p, m, h, c0, nu, alpha):
+    # The acceleration of particle i over its list and its own mirror (t == n_i). One
+    # function for the real and the mirror pair of each entry: the two differ only in the
+    # radial offset and the radial relative velocity.
+    r2max = 4.0 * h * h
+    inv_h = 1.0 / h
+    gc = wendland_c2_2d_gradient_constant(h)
+    eta2 = 0.01 * h * h
+    ri = x[i, 0]
+    zi = x[i, 2]
+    vri = v[i, 0]
+    vzi = v[i, 2]
+    rhoi = rho[i]
+    pr_i = p[i] / (rhoi * rhoi)
+    q_i = pr_i / (TWO_PI * ri)
+    s_ar = 0.0
+    s_az = 0.0
+    for t in range(n_i + 1):
+        j = np.int64(nbr_i[t]) if t < n_i else np.int64(i)  # (prange's i is unsigned)
+        rj = x[j, 0]
+        m_j = m[j]
+        mu_j = m_j / (TWO_PI * rj)
+        rhoj = rho[j]
+        pr_j = p[j] / (rhoj * rhoj)
+        q_j = pr_j / (TWO_PI * rj)
+        kv = nu * mu_j * (1.0 / rhoi + 1.0 / rhoj) * (ri + rj) / (2.0 * ri)
+        kav = alpha * c0 * h * m_j / (math.pi * (ri + rj) * 0.5 * (rhoi + rhoj))
+        dz = zi - x[j, 2]
+        dvz = vzi - v[j, 2]
+        for mirror in range(2):
+            if mirror == 0:
+                if j == i:
+                    continue
+                dr = ri - rj
+                dvr = vri - v[j, 0]
+            else:
+                dr = ri + rj
+                dvr = vri + v[j, 0]
+            r2 = dr * dr + dz * dz
+            if r2 >= r2max:
+                continue
+            f = wendland_c2_2d_gradient_factor(r2, inv_h, gc)
+            vdotx = dvr * dr + dvz * dz
+            av = 0.0
+            if alpha != 0.0 and vdotx < 0.0:
+                av = kav * vdotx / (r2 + eta2)  # (Pi_ij > 0 on approach: av < 0, av F > 0)
+            visc = kv * r2 / (r2 + eta2)
+            ar, az = _pair_acceleration(mu_j, m_j, pr_i, pr_j, q_i, q_j, visc, av, f, dr, dz, dvr, dvz)
+            s_ar += ar
+            s_az += az
+    return s_ar - nu * vri / (ri * ri), s_az
+
+
+@njit(parallel=True, error_model="numpy")
+def _momentum_pass(x, v, rho, p, m, nbr, count, h, c0, nu, alpha, acc):
+    for i in prange(x.shape[0]):
+        ar, az = _momentum_row(i, nbr[i], count[i], x, v, rho, p, m, h, c0, nu, alpha)
+        acc[i, 0] = ar
+        acc[i, 1] = 0.0
+        acc[i, 2] = az
+
+
+def momentum_rates_into(
+    x_m: npt.NDArray[np.float64],
+    v_m_s: npt.NDArray[np.float64],
+    rho_kg_m3: npt.NDArray[np.float64],
+    p_pa: npt.NDArray[np.float64],
+    mass_kg: npt.NDArray[np.float64],
+    nbr: npt.NDArray[np.int32],
+    count: npt.NDArray[np.int64],
+    constants: AxisymmetricConstants,
+    out: npt.NDArray[np.float64],
+) -> None:
+    """Fluid acceleration of every particle (module docstring, momentum) into ``out``.
+
+    Args:
+        x_m: Positions ``(r, 0, z)`` (m), shape (N, 3), ``r > 0``.
+        v_m_s: Velocities ``(v_r, 0, v_z)`` (m/s), shape (N, 3).
+        rho_kg_m3: Densities (kg/m^3), shape (N,).
+        p_pa: Tait pressures (Pa), shape (N,).
+        mass_kg: Ring masses (kg), shape (N,).
+        nbr: Verlet lists, shape (N, capacity).
+        count: List lengths, shape (N,).
+        constants: :class:`AxisymmetricConstants`.
+        out: Output ``(a_r, 0, a_z)`` (m/s^2), shape (N, 3).
+    """
+    c = constants
+    _momentum_pass(
+        x_m, v_m_s, rho_kg_m3, p_pa, mass_kg, nbr, count, c.h_m, c.c0_m_s, c.nu_m2_s,
+        c.alpha, out,
+    )  # fmt: skip
+
+
+@njit
+def _reflect(x, v):
+    n = 0
+    for i in range(x.shape[0]):
+        if x[i, 0] < 0.0:
+            x[i, 0] = -x[i, 0]
+            v[i, 0] = -v[i, 0]
+            n += 1
+    return n
+
+
+def reflect_at_axis(x_m: npt.NDArray[np.float64], v_m_s: npt.NDArray[np.float64]) -> int:
+    """Reflect the particles that drifted to ``r < 0`` (``r -> -r``, ``v_r -> -v_r``).
+
+    Args:
+        x_m: Positions (m), shape (N, 3), updated in place.
+        v_m_s: Velocities (m/s), shape (N, 3), updated in place.
+
+    Returns:
+        The number of particles reflected.
+    """
+    return int(_reflect(x_m, v_m_s))

@@ -1,0 +1,162 @@
+"""The axisymmetric droplet solver: the 3D :class:`sph.DropletSolver` with ring particles.
+
+:class:`AxisymmetricDropletSolver` inherits the 3D solver's state, kick-drift-kick stepping
+(:mod:`sph.integrator`), time-step rule (:meth:`~sph.DropletSolver.compute_dt`), Verlet
+lists (:class:`sph.nnps.VerletLists`, here on points ``(r, 0, z)``: one cell thick in ``y``),
+checkpoints and diagnostics; it replaces the two rate passes by the axisymmetric ones
+(:mod:`sph.axisymmetric.equations`) and reflects a particle that drifted across the axis.
+Positions are ``(r, 0, z)``, velocities ``(v_r, 0, v_z)``, masses are ring masses, so
+``momentum_kg_m_s()[2]`` and ``kinetic_energy_J()`` are the droplet's axial momentum and
+kinetic energy (the first component of ``momentum_kg_m_s()`` is not a momentum).
+
+The contact law (:attr:`contact_law`) is that of a 3D particle of mass ``rho0 dx^3``
+(:attr:`reference_mass_kg`), weighted per ring by :mod:`sph.axisymmetric.contact`; its
+stable step is the 3D one (the ring oscillators have the same frequency).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from ..droplet import ParticleSet
+from ..equations import pressures_into
+from ..integrator import add_external_force
+from ..solver import DropletSolver, SPHParameters
+from .droplet import make_axisymmetric_droplet
+from .equations import (
+    AxisymmetricConstants,
+    continuity_rates_into,
+    momentum_rates_into,
+    reflect_at_axis,
+)
+
+__all__ = ["AxisymmetricDropletSolver"]
+
+
+class AxisymmetricDropletSolver(DropletSolver):
+    """Weakly-compressible SPH droplet in the meridian plane (rings of particles).
+
+    Attributes (besides those of :class:`sph.DropletSolver`):
+        reference_mass_kg: ``rho0 dx^3``, the 3D particle whose contact law the rings use.
+        n_reflected: Particles reflected at the axis so far.
+    """
+
+    def __init__(
+        self,
+        particles: ParticleSet,
+        density_kg_m3: float,
+        kinematic_viscosity_m2_s: float,
+        params: SPHParameters,
+    ) -> None:
+        """Create the solver from an initial ring set (positions ``(r, 0, z)``, ``r > 0``).
+
+        Args:
+            particles: Initial state (copied).
+            density_kg_m3: Reference density ``rho0`` (kg/m^3).
+            kinematic_viscosity_m2_s: Kinematic viscosity (m^2/s).
+            params: Resolved parameters (:meth:`sph.SPHParameters.resolve`).
+        """
+        x = np.asarray(particles.x_m)
+        if np.any(x[:, 0] <= 0.0) or np.any(x[:, 1] != 0.0):
+            raise ValueError("axisymmetric particles need r > 0 and y = 0")
+        self._axi = AxisymmetricConstants(
+            params.smoothing_ratio * float(params.dx_m or 0.0),
+            float(params.sound_speed_m_s or 0.0),
+            kinematic_viscosity_m2_s,
+            params.delta,
+            params.artificial_viscosity_alpha,
+        )
+        self.n_reflected = 0
+        super().__init__(particles, density_kg_m3, kinematic_viscosity_m2_s, params)
+        self.reference_mass_kg = self.rho0_kg_m3 * self.dx_m**3
+        self.contact_law = params.contact_law(self.reference_mass_kg)
+        self._contact_dt_s = self.contact_law.stable_time_step_s(self.reference_mass_kg)
+
+    @classmethod
+    def from_droplet(
+        cls,
+        radius_m: float,
+        speed_m_s: float,
+        density_kg_m3: float,
+        kinematic_viscosity_m2_s: float,
+        params: SPHParameters | None = None,
+        gap_m: float | None = None,
+    ) -> AxisymmetricDropletSolver:
+        """The droplet of :func:`sph.axisymmetric.droplet.make_axisymmetric_droplet`.
+
+        ``params.distribution`` is not read: the axisymmetric droplet has one distribution.
+
+        Args:
+            radius_m: Droplet radius ``R0`` (m).
+            speed_m_s: Impact speed ``U0`` (m/s), along ``+z``.
+            density_kg_m3: Liquid density (kg/m^3).
+            kinematic_viscosity_m2_s: Kinematic viscosity (m^2/s).
+            params: Numerical parameters (defaults derived from ``R0`` and ``U0``).
+            gap_m: Distance of the particle nearest the wall to ``z = 0`` (m), default ``dx``.
+        """
+        p = (params or SPHParameters()).resolve(radius_m, speed_m_s, density_kg_m3)
+        assert p.dx_m is not None
+        particles = make_axisymmetric_droplet(
+            radius_m, p.dx_m, speed_m_s, density_kg_m3, gap_m, p.smoothing_ratio
+        )
+        return cls(particles, density_kg_m3, kinematic_viscosity_m2_s, p)
+
+    def _density_rate(self) -> None:
+        """First pass at the drifted positions (reflecting any particle with ``r < 0``)."""
+        self.n_reflected += reflect_at_axis(self.x_m, self.v_m_s)
+        self._ensure_neighbours()
+        continuity_rates_into(
+            self.x_m,
+            self.v_m_s,
+            self.rho_kg_m3,
+            self.mass_kg,
+            self._lists.nbr,
+            self._lists.count,
+            self._axi,
+            self.drho_kg_m3_s,
+        )
+        self._pairs_fresh = True
+
+    def compute_rates(self, external_force_N: npt.NDArray[np.float64] | None = None) -> None:
+        """Acceleration at the current state: ``fluid + F_ext / m + g e_z``.
+
+        Args:
+            external_force_N: Force on each ring (N), shape (N, 3) as ``(F_r, 0, F_z)``, in
+                the current storage order; ``None`` = zero.
+        """
+        if external_force_N is None:
+            self.external_force_N[:] = 0.0
+        else:
+            f = np.asarray(external_force_N, dtype=np.float64)
+            if f.shape != self.x_m.shape:
+                raise ValueError("external_force_N must have shape (N, 3)")
+            self.external_force_N[:] = f
+        if not self._pairs_fresh:
+            self._ensure_neighbours()
+        pressures_into(self.rho_kg_m3, self.rho0_kg_m3, self.c0_m_s, self._p)
+        momentum_rates_into(
+            self.x_m,
+            self.v_m_s,
+            self.rho_kg_m3,
+            self._p,
+            self.mass_kg,
+            self._lists.nbr,
+            self._lists.count,
+            self._axi,
+            self.acc_m_s2,
+        )
+        add_external_force(
+            self.acc_m_s2,
+            self.external_force_N,
+            self.mass_kg,
+            external_force_N is not None,
+            self.params.gravity_m_s2,
+        )
+        self._have_rates = True
+
+    def density_rate_now(self) -> npt.NDArray[np.float64]:
+        """``d rho / dt`` at the current state (kg/m^3/s), storage order (a copy; for checks)."""
+        self._pairs_fresh = False
+        self._density_rate()
+        return self.drho_kg_m3_s.copy()
