@@ -44,7 +44,6 @@ import math
 
 import numpy as np
 import numpy.typing as npt
-
 from numba import njit, prange
 
 from ..droplet import ParticleSet

@@ -2,7 +2,7 @@ r"""Axisymmetric weakly-compressible SPH equations in the meridian plane ``(r, z
 
 Each particle ``i`` at ``(r_i, z_i)``, ``r_i > 0``, is a ring of mass ``m_i`` (constant) and
 density ``rho_i``. Its *areal mass* is ``mu_i = m_i / (2 pi r_i) = rho_i dA_i`` and its area
-``A_i = mu_i / rho_i``; ``P = p / rho^2``, ``q = P / (2 pi r)`` (so ``m_j q_j = mu_j P_j``),
+``A_i = mu_i / rho_i``; ``P = p / rho^2``,
 ``grad_i W_ij = F_ij x_ij`` with the 2D Wendland C2 kernel (:mod:`sph.axisymmetric.kernel`).
 The sums run over the real neighbours ``j`` *and* their mirror images ``j'`` across the axis,
 at ``(-r_j, z_j)`` with ``v_r`` reflected, the same ring (the axis treatment, below).
@@ -21,28 +21,33 @@ the first sum the 3D droplet's ``sum_j m_j v_ij . grad W`` with the areal masses
 Molteni & Colagrossi (2009) diffusion of :func:`sph.equations.delta_sph_pair` plus its hoop
 part, so that ``D`` approximates ``delta h c0`` times the 3D Laplacian of ``rho`` as in 3D.
 
-**Momentum.** Axial component in the Lagrangian form of Garcia-Senz, Relano, Cabezon & Bravo
-(MNRAS 392, 2009, eq. 21), which conserves the z momentum exactly (the pair coefficient
-``m_i m_j (q_i + q_j)`` is symmetric):
+**Momentum** (pressure): the form that is the negative adjoint of this continuity equation in
+the rings' energy ``sum_i m_i (v_i^2 / 2 + u(rho_i))``, ``du/drho = p / rho^2``, so that the
+pressure forces and the density rate exchange energy exactly (as the 3D droplet's symmetric
+pair does with its continuity equation):
 
 .. math::
 
-    \dot v_{z,i} = -\sum_j m_j (q_i + q_j) F_{ij} z_{ij}
-    = -\sum_j \mu_j \Big(\frac{r_j}{r_i} P_i + P_j\Big) F_{ij} z_{ij}.
+    \dot{\mathbf v}_i = -\sum_j \mu_j \Big(P_i + \frac{r_j}{r_i} P_j\Big) \nabla_i W_{ij}
+    + P_i B_i\, \mathbf e_r, \qquad
+    B_i = \frac{1}{r_i} \sum_j \mu_j (r_j - r_i)\, F_{ij}\, r_{ij} \approx \frac{\rho_i}{r_i}.
 
-Radial component in the 2D symmetric form of the cylindrical ``-(1/rho) dp/dr`` (no hoop term:
-the cylindrical pressure gradient has none):
-
-.. math:: \dot v_{r,i} = -\sum_j \mu_j (P_i + P_j) F_{ij} r_{ij}.
-
-Garcia-Senz's radial equation is ``-sum_j m_j (q_i + q_j) F r_ij + p_i / (rho_i r_i)``: its hoop
-term cancels ``-q_i sum_j m_j F r_ij`` only where ``sum_j m_j grad W`` is the gradient of
-``2 pi r rho``; within ``2h`` of the axis that field is ``2 pi |r| rho`` for the mirror
-particles, whose kink leaves a residual of order ``p / (rho r)`` (they correct the kernel
-there instead). Written with the areal masses every sum is an ordinary 2D SPH sum of a field
-that is smooth across the axis (``rho`` and ``p`` even, ``v_r`` odd), so the mirrors make it
-exact to the kernel's order there. The radial momentum of rings is not a conserved quantity,
-so the radial form loses nothing.
+``m_i`` times the pair term is ``m_i mu_j P_i + m_j mu_i P_j``, symmetric in ``(i, j)``: the
+axial pair forces are antisymmetric and the z momentum is conserved to round-off. The pair
+sum approximates ``grad p / rho + p / (rho r) e_r`` (the ``r_j / r_i`` weight brings in the
+gradient of ``r``), and the hoop term cancels the second part. With the analytic hoop term
+``p_i / (rho_i r_i)`` (``B_i = rho_i / r_i``) this is the areal-mass form of the Lagrangian
+equations of Garcia-Senz, Relano, Cabezon & Bravo (MNRAS 392, 2009, eqs. 19-21), the exact
+adjoint of the continuity equation; but within ``2h`` of the axis the mirrors' weights
+``|r_j| / r_i`` sample ``|r|``, whose kink leaves a radial residual ``(1 - g) p / (rho r)``
+(``g < 1`` the smoothed slope of ``|r|``): 4.4e4 m/s^2 at 2 kPa on the rings nearest the axis
+at R0/24 (the axis problem those authors correct with their kernel correction). ``B_i``, the
+SPH estimate of ``rho / r`` from the same weights, cancels it for a uniform ``P`` exactly
+(residual 13 m/s^2 there; in the interior ``B_i = rho_i / r_i`` to the kernel's order, so the
+pair stays the adjoint of the continuity equation to that order). The radial term leaves the
+z momentum alone. The pairing matters: the same continuity with the plain 2D pressure term
+``-sum_j mu_j (P_i + P_j) grad W`` (accurate, but not its adjoint) let the rings near the
+axis under the impact lose density from 0.2 ms on and the run blew up at 0.3 ms (R0/24).
 
 **Viscosity**: Morris, Fox & Zhu (1997) in the conservative form of Cleary & Monaghan (1999)
 for the 3D Laplacian of an axisymmetric field, ``(1/r) div_2(r grad_2 v) - (v_r / r^2) e_r``:
@@ -189,14 +194,13 @@ def continuity_rates_into(
 
 
 @njit(inline="always")
-def _pair_acceleration(mu_j, m_j, pr_i, pr_j, q_i, q_j, visc, av, f, dr, dz, dvr, dvz):
-    # (a_r, a_z) of one real or mirror pair: pressure (radial 2D form, axial Lagrangian
-    # form), viscosity (factor visc multiplies v_ij), artificial viscosity av (multiplies
-    # grad W: -m_j Pi_ij / (pi (r_i + r_j)), positive on approach).
+def _pair_acceleration(mu_j, pr_i, wpr_j, visc, av, f, dr, dz, dvr, dvz):
+    # (a_r, a_z) of one real or mirror pair: pressure (wpr_j = (r_j / r_i) P_j), viscosity
+    # (visc multiplies v_ij), artificial viscosity (av multiplies grad W: -m_j Pi_ij /
+    # (pi (r_i + r_j)), positive on approach).
+    fp = -mu_j * (pr_i + wpr_j) + av
     fv = visc * f
-    ar = -mu_j * (pr_i + pr_j) * f * dr + av * f * dr + fv * dvr
-    az = -m_j * (q_i + q_j) * f * dz + av * f * dz + fv * dvz
-    return ar, az
+    return fp * f * dr + fv * dvr, fp * f * dz + fv * dvz
 
 
 @njit(error_model="numpy")
@@ -214,9 +218,9 @@ def _momentum_row(i, nbr_i, n_i, x, v, rho, p, m, h, c0, nu, alpha):
     vzi = v[i, 2]
     rhoi = rho[i]
     pr_i = p[i] / (rhoi * rhoi)
-    q_i = pr_i / (TWO_PI * ri)
     s_ar = 0.0
     s_az = 0.0
+    s_hoop = 0.0
     for t in range(n_i + 1):
         j = np.int64(nbr_i[t]) if t < n_i else np.int64(i)  # (prange's i is unsigned)
         rj = x[j, 0]
@@ -224,7 +228,7 @@ def _momentum_row(i, nbr_i, n_i, x, v, rho, p, m, h, c0, nu, alpha):
         mu_j = m_j / (TWO_PI * rj)
         rhoj = rho[j]
         pr_j = p[j] / (rhoj * rhoj)
-        q_j = pr_j / (TWO_PI * rj)
+        wpr_j = (rj / ri) * pr_j
         kv = nu * mu_j * (1.0 / rhoi + 1.0 / rhoj) * (ri + rj) / (2.0 * ri)
         kav = alpha * c0 * h * m_j / (math.pi * (ri + rj) * 0.5 * (rhoi + rhoj))
         dz = zi - x[j, 2]
@@ -247,10 +251,11 @@ def _momentum_row(i, nbr_i, n_i, x, v, rho, p, m, h, c0, nu, alpha):
             if alpha != 0.0 and vdotx < 0.0:
                 av = kav * vdotx / (r2 + eta2)  # (Pi_ij > 0 on approach: av < 0, av F > 0)
             visc = kv * r2 / (r2 + eta2)
-            ar, az = _pair_acceleration(mu_j, m_j, pr_i, pr_j, q_i, q_j, visc, av, f, dr, dz, dvr, dvz)
+            ar, az = _pair_acceleration(mu_j, pr_i, wpr_j, visc, av, f, dr, dz, dvr, dvz)
             s_ar += ar
+            s_hoop += mu_j * (rj - ri) * f * dr  # (r_i B_i: the discrete hoop term)
             s_az += az
-    return s_ar - nu * vri / (ri * ri), s_az
+    return s_ar + pr_i * s_hoop / ri - nu * vri / (ri * ri), s_az
 
 
 @njit(parallel=True, error_model="numpy")
