@@ -92,6 +92,7 @@ __all__ = [
     "continuity_rates_into",
     "momentum_rates_into",
     "reflect_at_axis",
+    "smoothing_lengths_into",
 ]
 
 TWO_PI = 2.0 * math.pi
@@ -121,50 +122,82 @@ class AxisymmetricConstants:
 
 
 @njit(error_model="numpy")
-def _continuity_row(i, nbr_i, n_i, x, v, rho, m, h, c0, delta):
-    # d rho_i / dt over the list of i and its own mirror (t == n_i): real pair, then mirror.
-    r2max = 4.0 * h * h
-    inv_h = 1.0 / h
-    gc = wendland_c2_2d_gradient_constant(h)
+def _continuity_row(i, nbr_i, n_i, x, v, rho, m, hs, c0, delta):
+    # d rho_i / dt over the list of i and its own mirror (t == n_i): real pair, then mirror;
+    # each pair with the kernel of h_ij = (h_i + h_j) / 2.
     ri = x[i, 0]
     zi = x[i, 2]
     vri = v[i, 0]
     vzi = v[i, 2]
     rhoi = rho[i]
+    hi = hs[i]
     s_rho = 0.0
     s_dif = 0.0
     s_grad = 0.0
     for t in range(n_i + 1):
         j = np.int64(nbr_i[t]) if t < n_i else np.int64(i)  # (prange's i is unsigned)
+        h = 0.5 * (hi + hs[j])
+        r2max = 4.0 * h * h
         rj = x[j, 0]
         mu_j = m[j] / (TWO_PI * rj)
         a_j = mu_j / rho[j]
         drho = rho[j] - rhoi
         dz = zi - x[j, 2]
         dvz = vzi - v[j, 2]
-        if j != i:
-            dr = ri - rj
+        for mirror in range(2):
+            if mirror == 0:
+                if j == i:
+                    continue
+                dr = ri - rj
+                dvr = vri - v[j, 0]
+            else:
+                dr = ri + rj  # the mirror j' at (-r_j, z_j), velocity (-v_rj, v_zj)
+                dvr = vri + v[j, 0]
             r2 = dr * dr + dz * dz
             if r2 < r2max:
-                f = wendland_c2_2d_gradient_factor(r2, inv_h, gc)
-                s_rho += mu_j * ((vri - v[j, 0]) * f * dr + dvz * f * dz)
-                s_dif += drho * (-f) * a_j
-                s_grad += a_j * drho * f * dr
-        dr = ri + rj  # the mirror j' at (-r_j, z_j), velocity (-v_rj, v_zj)
-        r2 = dr * dr + dz * dz
-        if r2 < r2max:
-            f = wendland_c2_2d_gradient_factor(r2, inv_h, gc)
-            s_rho += mu_j * ((vri + v[j, 0]) * f * dr + dvz * f * dz)
-            s_dif += drho * (-f) * a_j
-            s_grad += a_j * drho * f * dr
-    coef = delta * h * c0
+                f = wendland_c2_2d_gradient_factor(r2, 1.0 / h, wendland_c2_2d_gradient_constant(h))
+                s_rho += mu_j * (dvr * f * dr + dvz * f * dz)
+                s_dif += h * drho * (-f) * a_j
+                s_grad += h * a_j * drho * f * dr
+    coef = delta * c0
     return s_rho - rhoi * vri / ri + coef * (2.0 * s_dif + s_grad / ri)
 
 
 @njit(parallel=True, error_model="numpy")
-def _continuity_pass(x, v, rho, m, nbr, count, h, c0, delta, drho):
+def _continuity_pass(x, v, rho, m, nbr, count, hs, c0, delta, drho):
     for i in prange(x.shape[0]):
-        drho[i] = _continuity_row(i, nbr[i], count[i], x, v, rho, m, h, c0, delta)
+        drho[i] = _continuity_row(i, nbr[i], count[i], x, v, rho, m, hs, c0, delta)
+
+
+@njit(parallel=True, error_model="numpy")
+def _smoothing_lengths(x, rho, m, ratio, h_max, out):
+    for i in prange(x.shape[0]):
+        area = m[i] / (TWO_PI * x[i, 0] * rho[i])
+        out[i] = min(ratio * math.sqrt(area), h_max)
+
+
+def smoothing_lengths_into(
+    x_m: npt.NDArray[np.float64],
+    rho_kg_m3: npt.NDArray[np.float64],
+    mass_kg: npt.NDArray[np.float64],
+    smoothing_ratio: float,
+    h_max_m: float,
+    out: npt.NDArray[np.float64],
+) -> None:
+    """Each ring's smoothing length ``h_i = min(eta sqrt(A_i), h_max)`` (m) into ``out``.
+
+    ``A_i = m_i / (2 pi r_i rho_i)`` is the ring's area in the meridian plane and ``eta`` the
+    3D droplet's ``h / dx`` (module docstring, smoothing length).
+
+    Args:
+        x_m: Positions ``(r, 0, z)`` (m), shape (N, 3), ``r > 0``.
+        rho_kg_m3: Densities (kg/m^3), shape (N,).
+        mass_kg: Ring masses (kg), shape (N,).
+        smoothing_ratio: ``eta = h / dx``.
+        h_max_m: Upper bound (m): ``eta dx``, what the Verlet lists are built for.
+        out: Output (m), shape (N,).
+    """
+    _smoothing_lengths(x_m, rho_kg_m3, mass_kg, float(smoothing_ratio), float(h_max_m), out)
 
 
 def continuity_rates_into(
@@ -174,6 +207,7 @@ def continuity_rates_into(
     mass_kg: npt.NDArray[np.float64],
     nbr: npt.NDArray[np.int32],
     count: npt.NDArray[np.int64],
+    h_m: npt.NDArray[np.float64],
     constants: AxisymmetricConstants,
     out: npt.NDArray[np.float64],
 ) -> None:
@@ -186,11 +220,12 @@ def continuity_rates_into(
         mass_kg: Ring masses (kg), shape (N,).
         nbr: Verlet lists (self excluded, radius at least ``2h``), shape (N, capacity).
         count: List lengths, shape (N,).
-        constants: :class:`AxisymmetricConstants` (``h``, ``c0``, ``delta`` read).
+        h_m: Smoothing lengths (m), shape (N,) (:func:`smoothing_lengths_into`).
+        constants: :class:`AxisymmetricConstants` (``c0``, ``delta`` read).
         out: Output, shape (N,).
     """
     c = constants
-    _continuity_pass(x_m, v_m_s, rho_kg_m3, mass_kg, nbr, count, c.h_m, c.c0_m_s, c.delta, out)
+    _continuity_pass(x_m, v_m_s, rho_kg_m3, mass_kg, nbr, count, h_m, c.c0_m_s, c.delta, out)
 
 
 @njit(inline="always")
@@ -204,25 +239,25 @@ def _pair_acceleration(mu_j, pr_i, wpr_j, visc, av, f, dr, dz, dvr, dvz):
 
 
 @njit(error_model="numpy")
-def _momentum_row(i, nbr_i, n_i, x, v, rho, p, m, h, c0, nu, alpha):
+def _momentum_row(i, nbr_i, n_i, x, v, rho, p, m, hs, c0, nu, alpha):
     # The acceleration of particle i over its list and its own mirror (t == n_i). One
     # function for the real and the mirror pair of each entry: the two differ only in the
-    # radial offset and the radial relative velocity.
-    r2max = 4.0 * h * h
-    inv_h = 1.0 / h
-    gc = wendland_c2_2d_gradient_constant(h)
-    eta2 = 0.01 * h * h
+    # radial offset and the radial relative velocity. Kernel of h_ij = (h_i + h_j) / 2.
     ri = x[i, 0]
     zi = x[i, 2]
     vri = v[i, 0]
     vzi = v[i, 2]
     rhoi = rho[i]
+    hi = hs[i]
     pr_i = p[i] / (rhoi * rhoi)
     s_ar = 0.0
     s_az = 0.0
     s_hoop = 0.0
     for t in range(n_i + 1):
         j = np.int64(nbr_i[t]) if t < n_i else np.int64(i)  # (prange's i is unsigned)
+        h = 0.5 * (hi + hs[j])
+        r2max = 4.0 * h * h
+        eta2 = 0.01 * h * h
         rj = x[j, 0]
         m_j = m[j]
         mu_j = m_j / (TWO_PI * rj)
@@ -245,7 +280,7 @@ def _momentum_row(i, nbr_i, n_i, x, v, rho, p, m, h, c0, nu, alpha):
             r2 = dr * dr + dz * dz
             if r2 >= r2max:
                 continue
-            f = wendland_c2_2d_gradient_factor(r2, inv_h, gc)
+            f = wendland_c2_2d_gradient_factor(r2, 1.0 / h, wendland_c2_2d_gradient_constant(h))
             vdotx = dvr * dr + dvz * dz
             av = 0.0
             if alpha != 0.0 and vdotx < 0.0:
@@ -259,9 +294,9 @@ def _momentum_row(i, nbr_i, n_i, x, v, rho, p, m, h, c0, nu, alpha):
 
 
 @njit(parallel=True, error_model="numpy")
-def _momentum_pass(x, v, rho, p, m, nbr, count, h, c0, nu, alpha, acc):
+def _momentum_pass(x, v, rho, p, m, nbr, count, hs, c0, nu, alpha, acc):
     for i in prange(x.shape[0]):
-        ar, az = _momentum_row(i, nbr[i], count[i], x, v, rho, p, m, h, c0, nu, alpha)
+        ar, az = _momentum_row(i, nbr[i], count[i], x, v, rho, p, m, hs, c0, nu, alpha)
         acc[i, 0] = ar
         acc[i, 1] = 0.0
         acc[i, 2] = az
@@ -275,6 +310,7 @@ def momentum_rates_into(
     mass_kg: npt.NDArray[np.float64],
     nbr: npt.NDArray[np.int32],
     count: npt.NDArray[np.int64],
+    h_m: npt.NDArray[np.float64],
     constants: AxisymmetricConstants,
     out: npt.NDArray[np.float64],
 ) -> None:
@@ -288,12 +324,13 @@ def momentum_rates_into(
         mass_kg: Ring masses (kg), shape (N,).
         nbr: Verlet lists, shape (N, capacity).
         count: List lengths, shape (N,).
-        constants: :class:`AxisymmetricConstants`.
+        h_m: Smoothing lengths (m), shape (N,) (:func:`smoothing_lengths_into`).
+        constants: :class:`AxisymmetricConstants` (``c0``, ``nu``, ``alpha`` read).
         out: Output ``(a_r, 0, a_z)`` (m/s^2), shape (N, 3).
     """
     c = constants
     _momentum_pass(
-        x_m, v_m_s, rho_kg_m3, p_pa, mass_kg, nbr, count, c.h_m, c.c0_m_s, c.nu_m2_s,
+        x_m, v_m_s, rho_kg_m3, p_pa, mass_kg, nbr, count, h_m, c.c0_m_s, c.nu_m2_s,
         c.alpha, out,
     )  # fmt: skip
 

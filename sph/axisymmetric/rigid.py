@@ -42,6 +42,7 @@ def run_rigid_wall_axisymmetric(
     wall_spacing_m: float | None = None,
     max_steps: int | None = None,
     on_step: Callable[[float, npt.NDArray[np.float64], ContactResult], None] | None = None,
+    smoothing: str = "adaptive",
     **overrides: Any,
 ) -> RigidWallResult:
     """Run the axisymmetric droplet against the rigid wall ``z = 0`` (module docstring).
@@ -59,6 +60,8 @@ def run_rigid_wall_axisymmetric(
         max_steps: Optional cap on the number of steps.
         on_step: Called as ``on_step(time_s, wall_nodes_m, contact)`` at ``t = 0`` and after
             every step (module docstring).
+        smoothing: The rings' smoothing lengths, one of
+            :data:`sph.axisymmetric.solver.SMOOTHING_OPTIONS`.
         **overrides: :class:`sph.SPHParameters` fields.
 
     Returns:
@@ -68,7 +71,7 @@ def run_rigid_wall_axisymmetric(
     p = _rigid_wall_parameters(params, dx_m, overrides)
     t_start = time.perf_counter()
     solver = AxisymmetricDropletSolver.from_droplet(
-        radius_m, speed_m_s, density_kg_m3, kinematic_viscosity_m2_s, p
+        radius_m, speed_m_s, density_kg_m3, kinematic_viscosity_m2_s, p, smoothing=smoothing
     )
     law, m_ref = solver.contact_law, solver.reference_mass_kg
     extent = 6.0 * radius_m if wall_half_width_m is None else float(wall_half_width_m)

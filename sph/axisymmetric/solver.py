@@ -16,9 +16,12 @@ stable step is the 3D one (the ring oscillators have the same frequency).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 
+from ..diagnostics import largest_norm
 from ..droplet import ParticleSet
 from ..equations import pressures_into
 from ..integrator import add_external_force
@@ -29,9 +32,14 @@ from .equations import (
     continuity_rates_into,
     momentum_rates_into,
     reflect_at_axis,
+    smoothing_lengths_into,
 )
 
-__all__ = ["AxisymmetricDropletSolver"]
+__all__ = ["AxisymmetricDropletSolver", "SMOOTHING_OPTIONS"]
+
+#: ``smoothing`` values: ``"adaptive"``, ``h_i = min(eta sqrt(A_i), eta dx)`` with the ring's
+#: meridian area ``A_i`` (docs/sph_axisymmetric.md); ``"fixed"``, ``h = eta dx`` for all.
+SMOOTHING_OPTIONS = ("adaptive", "fixed")
 
 
 class AxisymmetricDropletSolver(DropletSolver):
@@ -40,6 +48,8 @@ class AxisymmetricDropletSolver(DropletSolver):
     Attributes (besides those of :class:`sph.DropletSolver`):
         reference_mass_kg: ``rho0 dx^3``, the 3D particle whose contact law the rings use.
         n_reflected: Particles reflected at the axis so far.
+        smoothing: One of :data:`SMOOTHING_OPTIONS`.
+        h_i_m: Each ring's smoothing length of the last rate pass (m), storage order.
     """
 
     def __init__(
@@ -48,6 +58,7 @@ class AxisymmetricDropletSolver(DropletSolver):
         density_kg_m3: float,
         kinematic_viscosity_m2_s: float,
         params: SPHParameters,
+        smoothing: str = "adaptive",
     ) -> None:
         """Create the solver from an initial ring set (positions ``(r, 0, z)``, ``r > 0``).
 
@@ -56,10 +67,15 @@ class AxisymmetricDropletSolver(DropletSolver):
             density_kg_m3: Reference density ``rho0`` (kg/m^3).
             kinematic_viscosity_m2_s: Kinematic viscosity (m^2/s).
             params: Resolved parameters (:meth:`sph.SPHParameters.resolve`).
+            smoothing: One of :data:`SMOOTHING_OPTIONS`.
         """
         x = np.asarray(particles.x_m)
         if np.any(x[:, 0] <= 0.0) or np.any(x[:, 1] != 0.0):
             raise ValueError("axisymmetric particles need r > 0 and y = 0")
+        if smoothing not in SMOOTHING_OPTIONS:
+            raise ValueError(f"smoothing must be one of {SMOOTHING_OPTIONS}, not {smoothing!r}")
+        self.smoothing = smoothing
+        self.h_i_m = np.full(x.shape[0], params.smoothing_ratio * float(params.dx_m or 0.0))
         self._axi = AxisymmetricConstants(
             params.smoothing_ratio * float(params.dx_m or 0.0),
             float(params.sound_speed_m_s or 0.0),
@@ -82,6 +98,7 @@ class AxisymmetricDropletSolver(DropletSolver):
         kinematic_viscosity_m2_s: float,
         params: SPHParameters | None = None,
         gap_m: float | None = None,
+        smoothing: str = "adaptive",
     ) -> AxisymmetricDropletSolver:
         """The droplet of :func:`sph.axisymmetric.droplet.make_axisymmetric_droplet`.
 
@@ -94,18 +111,28 @@ class AxisymmetricDropletSolver(DropletSolver):
             kinematic_viscosity_m2_s: Kinematic viscosity (m^2/s).
             params: Numerical parameters (defaults derived from ``R0`` and ``U0``).
             gap_m: Distance of the particle nearest the wall to ``z = 0`` (m), default ``dx``.
+            smoothing: One of :data:`SMOOTHING_OPTIONS`.
         """
         p = (params or SPHParameters()).resolve(radius_m, speed_m_s, density_kg_m3)
         assert p.dx_m is not None
         particles = make_axisymmetric_droplet(
             radius_m, p.dx_m, speed_m_s, density_kg_m3, gap_m, p.smoothing_ratio
         )
-        return cls(particles, density_kg_m3, kinematic_viscosity_m2_s, p)
+        return cls(particles, density_kg_m3, kinematic_viscosity_m2_s, p, smoothing)
+
+    def _update_smoothing_lengths(self) -> None:
+        """``h_i`` of the current state (after any list build: storage order)."""
+        if self.smoothing == "fixed":
+            self.h_i_m[:] = self.h_m
+            return
+        r = self.params.smoothing_ratio
+        smoothing_lengths_into(self.x_m, self.rho_kg_m3, self.mass_kg, r, self.h_m, self.h_i_m)
 
     def _density_rate(self) -> None:
         """First pass at the drifted positions (reflecting any particle with ``r < 0``)."""
         self.n_reflected += reflect_at_axis(self.x_m, self.v_m_s)
         self._ensure_neighbours()
+        self._update_smoothing_lengths()
         continuity_rates_into(
             self.x_m,
             self.v_m_s,
@@ -113,6 +140,7 @@ class AxisymmetricDropletSolver(DropletSolver):
             self.mass_kg,
             self._lists.nbr,
             self._lists.count,
+            self.h_i_m,
             self._axi,
             self.drho_kg_m3_s,
         )
@@ -134,6 +162,7 @@ class AxisymmetricDropletSolver(DropletSolver):
             self.external_force_N[:] = f
         if not self._pairs_fresh:
             self._ensure_neighbours()
+        self._update_smoothing_lengths()  # (of the updated densities)
         pressures_into(self.rho_kg_m3, self.rho0_kg_m3, self.c0_m_s, self._p)
         momentum_rates_into(
             self.x_m,
@@ -143,6 +172,7 @@ class AxisymmetricDropletSolver(DropletSolver):
             self.mass_kg,
             self._lists.nbr,
             self._lists.count,
+            self.h_i_m,
             self._axi,
             self.acc_m_s2,
         )
@@ -154,6 +184,20 @@ class AxisymmetricDropletSolver(DropletSolver):
             self.params.gravity_m_s2,
         )
         self._have_rates = True
+
+    def time_step_limits_s(self) -> dict[str, float]:
+        """The limits of :meth:`sph.DropletSolver.compute_dt` with the smallest ``h_i``."""
+        if not self._have_rates:
+            self.compute_rates(None)
+        h = float(self.h_i_m.min())
+        vmax = self.max_speed_m_s()
+        amax = largest_norm(self.acc_m_s2)
+        return {
+            "acoustic": self.params.cfl * h / (self.c0_m_s + vmax),
+            "viscous": 0.125 * h * h / self.nu_m2_s if self.nu_m2_s > 0.0 else math.inf,
+            "force": 0.25 * math.sqrt(h / amax) if amax > 0.0 else math.inf,
+            "contact": self._contact_dt_s,
+        }
 
     def density_rate_now(self) -> npt.NDArray[np.float64]:
         """``d rho / dt`` at the current state (kg/m^3/s), storage order (a copy; for checks)."""
