@@ -62,6 +62,15 @@ for the 3D Laplacian of an axisymmetric field, ``(1/r) div_2(r grad_2 v) - (v_r 
 the axial viscous force conserves the z momentum. Optional Monaghan (1992) artificial viscosity
 with the symmetric coefficient ``m_j Pi_ij / (pi (r_i + r_j))``.
 
+**Smoothing length** (Garcia-Senz et al. 2009, section 2; Omang et al. 2006): each ring
+carries ``h_i = min(eta sqrt(A_i), eta dx)`` (``eta = h/dx`` of the 3D droplet, ``A_i`` of its
+current density, :func:`smoothing_lengths_into`), and every pair uses the kernel of ``h_ij =
+(h_i + h_j) / 2``, so the pair terms stay symmetric (z momentum to round-off). A ring moving
+out keeps its mass, so its area shrinks as ``r0 / r``; with a fixed ``h`` the spreading
+lamella's kernel supports empty, the 2D convergence sum no longer balances the hoop term
+``rho v_r / r`` and the tip's density collapsed. The bound ``eta dx`` keeps the Verlet lists
+(built for ``2 eta dx``) valid. No grad-h terms: the density is evolved, not summed.
+
 **Axis.** Mirror particles (Omang et al. 2006, section 3.2; Huang et al. 2022): a mirror of
 ``j`` is within ``2h`` of ``i`` only if ``j`` itself is (``r_i + r_j >= |r_i - r_j|``), so the
 mirrors come from the same Verlet lists, plus each particle's own mirror at ``2 r_i``; no ghost

@@ -33,7 +33,7 @@ def test_incompressible_linear_field_has_zero_continuity_rate(n_radius):
     assert near.sum() >= 8
     assert np.sqrt(np.mean(err[interior] ** 2)) < 0.035
     assert err[interior].max() < 0.10
-    assert err[near].max() < 0.07
+    assert err[near].max() < 0.09
     # the radial part alone: drho/dt = -rho0 (a + a) (2D divergence + hoop term)
     s.v_m_s[:, 2] = 0.0
     rate = s.density_rate_now() / (RHO_KG_M3 * a)
@@ -60,3 +60,21 @@ def test_pressure_gradient(field):
     assert err_r[interior].max() < 2.0
     assert err_z[interior].max() < 3.0
     assert err_r[near].max() < 0.3
+
+
+def test_adaptive_smoothing_length_follows_the_ring_area():
+    # h_i = min(eta sqrt(A_i), eta dx), A_i = m_i / (2 pi r_i rho_i): exact on the initial
+    # droplet (every ring stands for the same dA, so h_i = eta sqrt(dA) to round-off) and
+    # after moving the rings to 4 r_i at fixed mass (A_i / 4: h_i / 2); within eta dx always.
+    s, r, z, interior, near = _droplet(24)
+    eta = s.params.smoothing_ratio
+    s.compute_rates(None)
+    area = s.mass_kg / (2.0 * np.pi * r * s.rho_kg_m3)
+    assert np.allclose(s.h_i_m, np.minimum(eta * np.sqrt(area), s.h_m), rtol=1e-14, atol=0)
+    assert s.h_i_m.max() <= s.h_m
+    h0 = s.by_id(s.h_i_m)
+    s.x_m[:, 0] *= 4.0
+    s.compute_rates(None)
+    assert np.allclose(s.by_id(s.h_i_m), h0 / 2.0, rtol=1e-12, atol=0)
+    limits = s.time_step_limits_s()
+    assert limits["acoustic"] == pytest.approx(s.params.cfl * s.h_i_m.min() / (C0_M_S + 0.0))
