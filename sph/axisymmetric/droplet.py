@@ -55,6 +55,10 @@ __all__ = ["semicircle_arcs", "relax_2d", "make_axisymmetric_droplet"]
 
 GHOST_ARCS = 3
 MAX_SHIFT_DX = 0.05
+#: Half-width of the uniform jitter of the arcs' points before the relaxation (in ``dx``)
+#: and the seed of its generator: the relaxed droplet depends only on ``R0/dx`` and ``h/dx``.
+JITTER_DX = 0.3
+JITTER_SEED = 28
 
 
 def semicircle_arcs(n_arcs: int) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
@@ -185,6 +189,8 @@ def make_axisymmetric_droplet(
     inner, _ = semicircle_arcs(n_arcs)
     ghosts, _ = semicircle_arcs(n_arcs + GHOST_ARCS)
     ghosts = ghosts[inner.shape[0] :]
+    inner = inner + np.random.default_rng(JITTER_SEED).uniform(-JITTER_DX, JITTER_DX, inner.shape)
+    inner[:, 0] = np.maximum(np.abs(inner[:, 0]), 0.05)  # (r > 0: the axis is a mirror)
     movable = np.zeros(inner.shape[0] + ghosts.shape[0], dtype=bool)
     movable[: inner.shape[0]] = True
     relaxed, _ = relax_2d(np.concatenate([inner, ghosts]) * scale, movable, smoothing_ratio)
