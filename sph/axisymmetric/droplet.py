@@ -13,8 +13,12 @@ them), the outer arc lies on ``R0 - dx/2`` (a surface smooth at the scale of ``d
 3D packed droplet's), and the end points of every arc sit about ``dx/2`` from the axis,
 where their mirror images (:mod:`sph.axisymmetric.equations`) are ``dx`` away.
 
-The arcs of a polar grid meet badly near the centre (arc 1 has 2 points, arc 2 has 5): there
-the kernel sum ``sum_j A_j W_ij`` of the areas is not uniform and a uniform pressure pushes
+Concentric arcs are layers: near the droplet's bottom they lie parallel to the wall and reach
+it one at a time, which made the wall force swing (docs/sph_axisymmetric.md). So every point
+is first moved by a uniform jitter of up to ``JITTER_DX = 0.3 dx`` per coordinate (a fixed
+seed: the droplet depends only on ``R0/dx`` and ``h/dx``); the ghost arcs are not. The arcs
+of a polar grid also meet badly near the centre (arc 1 has 2 points, arc 2 has 5): there the
+kernel sum ``sum_j A_j W_ij`` of the areas is not uniform and a uniform pressure pushes
 the particles (the 3D shells have the same defect, :mod:`sph.packing`). The points are then
 relaxed as the 3D packed droplet is, by the particle-shifting step
 
