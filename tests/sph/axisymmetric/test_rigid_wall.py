@@ -1,18 +1,14 @@
 """Ring / segment contact and the axisymmetric droplet on the rigid wall."""
 
+import h5py
 import numpy as np
 import pytest
 
 from sph import ContactLaw
 from sph.axisymmetric import compute_segment_contact, run_rigid_wall_axisymmetric
+from tests.conftest import REPO
 
 from .conftest import C0_M_S, DROPLET_MASS_KG, NU_M2_S, R0_M, RHO_KG_M3, U0_M_S
-
-#: The 3D packed droplet on the rigid wall, case 1 at R0/24, c0 = 40 m/s, 3 ms after first
-#: contact, wall spacing dx (docs/figures/sph-convergence/convergence.json, "rigid wall"):
-#: 0.1 ms-averaged peak force and impulse / (m U0).
-PEAK_3D_R0_24_N = 0.02344105625850832
-IMPULSE_3D_R0_24 = 1.0074464972564068
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -41,20 +37,34 @@ def test_nodal_forces_balance_ring_forces(seed):
     assert np.allclose(res2.particle_force_N, 2.0 * res.particle_force_N, rtol=1e-14, atol=0)
 
 
-def test_rigid_wall_momentum_balance_and_against_the_3d_droplet():
-    # Case 1 at R0/24 to 1.8 ms after first contact (the ring at the lamella's tip loses its
-    # density at 1.94 ms, docs/sph_axisymmetric.md). Measured: averaged peak 0.02736 N (+16.7 %
-    # against the 3D droplet's 0.02344 N), impulse 0.952 m U0 at 1.8 ms (3D: 1.007 at 3 ms),
-    # momentum balance 3e-15. The issue's criteria (3 % and 1 %) are MISSED: the bounds below
-    # are regression bounds around the measured values, not the criteria.
+def _3d_impulse_at(time_s):
+    # The 3D packed droplet's impulse / (m U0) up to time_s after first contact (its table).
+    with h5py.File(REPO / "cases" / "loads" / "rigid-wall-packed-R0_24.h5", "r") as f:
+        t, force = f["wall/time_s"][:], f["wall/force_N"][:]
+    impulse = np.concatenate([[0.0], np.cumsum(0.5 * (force[1:] + force[:-1]) * np.diff(t))])
+    return float(np.interp(time_s, t, impulse)) / (DROPLET_MASS_KG * U0_M_S)
+
+
+def test_rigid_wall_to_3_ms_and_impulse_against_the_3d_droplet():
+    # Case 1 at R0/24 to 3 ms after first contact with the adaptive smoothing lengths (the
+    # fixed h = 1.3 dx let the lamella tip's density collapse at 1.94 ms, dt -> 4e-21 s).
+    # Measured: smallest step 1.0e-7 s (the last, truncated one aside), impulse 1.0011 m U0 at 3 ms
+    # (3D: 1.0074, -0.63 %) and 0.9523 at 1.8 ms (3D: 0.9562, -0.39 %), momentum balance
+    # 2e-16. The issue's impulse criterion is 1 % of m U0. The averaged peak (0.02601 N,
+    # +11 % against the 3D droplet's 0.02344 N) misses its 3 % (docs/sph_axisymmetric.md).
     dx = R0_M / 24
     res = run_rigid_wall_axisymmetric(
-        R0_M, U0_M_S, RHO_KG_M3, NU_M2_S, dx_m=dx, end_time_s=1.8e-3 + 0.5 * dx / U0_M_S,
+        R0_M, U0_M_S, RHO_KG_M3, NU_M2_S, dx_m=dx, end_time_s=3e-3 + 0.5 * dx / U0_M_S,
         wall_spacing_m=dx, sound_speed_m_s=C0_M_S,
     )  # fmt: skip
+    assert res.time_s[-1] == pytest.approx(3e-3 + 0.5 * dx / U0_M_S, rel=1e-12)
+    assert res.dt_s[:-1].min() > 5e-8
     assert res.total_mass_kg == pytest.approx(DROPLET_MASS_KG, rel=1e-14)
     assert res.momentum_balance_error < 1e-12
     assert res.max_penetration_m.max() == 0.0
-    peak, _ = res.smoothed_peak(1e-4)
-    assert abs(peak / PEAK_3D_R0_24_N - 1.0) < 0.20
-    assert abs(res.impulse_N_s / (res.total_mass_kg * U0_M_S) - 0.952) < 0.02
+    m_u0 = res.total_mass_kg * U0_M_S
+    assert abs(res.impulse_N_s / m_u0 - _3d_impulse_at(3e-3)) < 0.01
+    t, f = res.time_s, res.force_N
+    impulse = np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * res.dt_s)])
+    at_1_8 = np.interp(1.8e-3 + 0.5 * dx / U0_M_S, t, impulse)  # (t of the table: after contact)
+    assert abs(at_1_8 / m_u0 - _3d_impulse_at(1.8e-3)) < 0.01
