@@ -19,7 +19,8 @@ sentinel of the file format into its meaning, so a :class:`Case` holds no sentin
   ``max_dt_s``, whose 0 -> ``None``);
   ``max_steps`` 0 -> ``None`` (no cap); ``output_times_s`` sorted, the default list (the
   paper's Fig. 5 times) cut to ``[run] end_time_s``;
-* ``[sph] dx_m`` 0 -> ``R0 / 24``; ``sound_speed_m_s`` 0 -> the SPH solver's default.
+* ``[sph] dx_m`` 0 -> ``R0 / 24``; ``sound_speed_m_s`` 0 -> the SPH solver's default;
+  ``geometry`` ``""`` -> ``[substrate] geometry``.
 
 Values are validated before any MPI collective is reached, so every rank raises the same
 :class:`CaseError` for a bad file. The rules that need more than the file are here too, applied
@@ -60,6 +61,7 @@ __all__ = [
     "Substrate",
     "apply_overrides",
     "check_contact_resolution",
+    "check_coupled_droplet",
     "check_load_extent",
     "check_load_table",
     "indentation_number",
@@ -93,6 +95,7 @@ _Operator = Literal["structured", "assembled"]
 _Distribution = Literal["packed", "lattice"]
 _Substepping = Literal["straddling", "aligned"]  # sph.coupling.SUBSTEPPING
 _Geometry = Literal["3d", "axisymmetric"]
+_SPHGeometry = Literal["", "3d", "axisymmetric"]
 _AxisymmetricRadius = Literal["equal-area", "inscribed"]
 _BOUNDARIES: tuple[str, ...] = get_args(_Boundary)
 _LOAD_MODELS: tuple[str, ...] = get_args(_LoadModel)
@@ -343,6 +346,13 @@ class SPHOptions(_Section):
         "straddling",
         "the droplet's sub-steps in an FE step: 'straddling' (its own step, the last one split "
         "at the FE step's end) or 'aligned' (the last one shortened to end on it)",
+    )
+    geometry: _SPHGeometry = _key(
+        str,
+        "",
+        "the droplet: '3d' (particles in space) or 'axisymmetric' (rings in (r, z)); '' = "
+        "[substrate] geometry. The coupled run needs the substrate's; the rigid-wall table "
+        "takes either",
     )
 
 
@@ -745,6 +755,8 @@ def _check_sph(v: _Values, fail: _Fail) -> None:
         fail("sph", "distribution", f"must be one of {_DISTRIBUTIONS}")
     if sph["substepping"] not in _SUBSTEPPINGS:
         fail("sph", "substepping", f"must be one of {_SUBSTEPPINGS}")
+    if sph["geometry"] not in ("",) + GEOMETRIES:
+        fail("sph", "geometry", f"must be empty or one of {GEOMETRIES}")
     if sph["contact_damping_ratio"] < 0.0:  # (NaN and inf: refused as floats already)
         fail("sph", "contact_damping_ratio", "must be >= 0 (0 = no dashpot)")
 
@@ -847,7 +859,8 @@ def check_contact_resolution(case: "Case") -> None:
     R0/16); stable at 0.52 (R0/16, to 3 ms), 0.46 and 0.34 (R0/12 on 187.5 and 250 um faces),
     0.34 (E = 9480 Pa at R0/12).
 
-    The ``sph`` model's check (``MODELS["sph"].check``): the other models have no particles.
+    Part of the ``sph`` model's check (:func:`check_coupled_droplet`): the other models have
+    no particles.
 
     Raises:
         CaseError: with the number, the keys and what works.
@@ -863,6 +876,23 @@ def check_contact_resolution(case: "Case") -> None:
             "penalty contact gains energy (one particle dimples one face element); use "
             f"[sph] dx_m <= {dx_ok:.4g} m or [substrate] h_top_m >= {h_ok:.4g} m"
         )
+
+
+def check_coupled_droplet(case: "Case") -> None:
+    """The ``sph`` model's check (``MODELS["sph"].check``): the droplet's geometry is the
+    substrate's (a 3D droplet cannot load the (r, z) section, rings cannot load the block),
+    and :func:`check_contact_resolution`.
+
+    Raises:
+        CaseError: naming both keys, or the indentation number's message.
+    """
+    if case.sph.geometry != case.substrate.geometry:
+        raise CaseError(
+            f"{case.source}: [sph] geometry = {case.sph.geometry!r} on [substrate] geometry = "
+            f"{case.substrate.geometry!r}: the coupled droplet needs the substrate's geometry "
+            "(leave [sph] geometry out, or '', to take it)"
+        )
+    check_contact_resolution(case)
 
 
 def check_load_table(
@@ -996,6 +1026,7 @@ def _resolve(values: _Values, raw: Mapping[str, Any], source: str) -> tuple[_Val
     d, s, ld, r, sph = v["droplet"], v["substrate"], v["load"], v["run"], v["sph"]
     r0, u0 = d["radius_m"], d["speed_m_s"]
     s["boundary_bottom"] = s["boundary_bottom"] or s["boundary"]
+    sph["geometry"] = sph["geometry"] or s["geometry"]
     s["h_side_m"] = s["h_side_m"] or math.inf
     if math.isnan(ld["end_time_s"]):
         ld["end_time_s"] = ld["end_time_nondim"] * r0 / u0

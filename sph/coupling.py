@@ -1,10 +1,13 @@
 r"""Sub-cycling the SPH droplet inside one step of a (slower) structural solver.
 
 The FE substrate takes steps of ``Dt`` (e.g. 1 us) longer than the SPH step (~0.45 us).
-:class:`SurfaceCoupling` advances the droplet over one ``Dt`` in SPH sub-steps against the
+:class:`FaceCoupling` advances the droplet over one ``Dt`` in SPH sub-steps against the
 face moving linearly from ``X0`` to ``X1`` (node velocity ``(X1 - X0) / Dt`` unless given), and
-returns the impulse the face received over ``[t0, t0 + Dt]``. Each sub-step ``k`` of length
-``dt_k`` gives the face the trapezoidal impulse of the kick-drift-kick integrator,
+returns the impulse the face received over ``[t0, t0 + Dt]``; the face's contact is its
+subclass's: :class:`SurfaceCoupling` for a face of quads (the 3D substrate, the rigid wall),
+:class:`sph.axisymmetric.coupling.SegmentCoupling` for a line of segments in ``(r, z)``.
+Each sub-step ``k`` of length ``dt_k`` gives the face the trapezoidal impulse of the
+kick-drift-kick integrator,
 
 .. math:: \mathbf{J}_a^k = \tfrac{\Delta t_k}{2} (\mathbf{f}_a^{k-1} + \mathbf{f}_a^{k}),
 
@@ -40,7 +43,7 @@ from .contact import ContactResult, QuadBins, build_quad_bins, compute_contact
 from .parameters import ContactLaw
 from .solver import DropletSolver
 
-__all__ = ["SUBSTEPPING", "CouplingStep", "SurfaceCoupling"]
+__all__ = ["SUBSTEPPING", "CouplingStep", "FaceCoupling", "SurfaceCoupling"]
 
 #: the sub-step rules of :class:`SurfaceCoupling` (module docstring)
 SUBSTEPPING = ("aligned", "straddling")
@@ -48,7 +51,7 @@ SUBSTEPPING = ("aligned", "straddling")
 
 @dataclass
 class CouplingStep:
-    """Result of :meth:`SurfaceCoupling.advance`.
+    """Result of :meth:`FaceCoupling.advance`.
 
     Attributes:
         nodal_impulse_N_s: Impulse received by each face node over the call (N s),
@@ -69,28 +72,26 @@ class CouplingStep:
     pending_impulse_N_s: npt.NDArray[np.float64]
 
 
-class SurfaceCoupling:
-    """Advance a :class:`DropletSolver` against a moving quad face, step by step.
+class FaceCoupling:
+    """Advance a :class:`DropletSolver` against a moving face, step by step: the sub-cycling
+    and its impulses (module docstring), for any face. A subclass gives the face's contact
+    (:meth:`_contact`) and what it can prepare once per structural step (:meth:`_prepare_step`):
+    :class:`SurfaceCoupling` for quads, :class:`sph.axisymmetric.coupling.SegmentCoupling` for
+    a line of segments in ``(r, z)``.
 
     Attributes:
         solver: The droplet.
-        quads: Face connectivity (n_quads, 4), counter-clockwise seen from the droplet.
         law: Contact law (default ``solver.contact_law``).
         substepping: ``"aligned"`` or ``"straddling"`` (module docstring).
     """
 
     def __init__(
-        self,
-        solver: DropletSolver,
-        quads: npt.NDArray[np.int64],
-        law: ContactLaw | None = None,
-        substepping: str = "aligned",
+        self, solver: DropletSolver, law: ContactLaw | None = None, substepping: str = "aligned"
     ) -> None:
         """Create the coupling.
 
         Args:
             solver: The droplet solver (its state is advanced in place).
-            quads: Face connectivity (n_quads, 4).
             law: Contact law; default ``solver.contact_law``.
             substepping: One of :data:`SUBSTEPPING`.
 
@@ -100,7 +101,6 @@ class SurfaceCoupling:
         if substepping not in SUBSTEPPING:
             raise ValueError(f"substepping must be one of {SUBSTEPPING}, not {substepping!r}")
         self.solver = solver
-        self.quads = np.ascontiguousarray(quads, dtype=np.int64)
         self.law = law if law is not None else solver.contact_law
         self.substepping = substepping
         self._last_nodal: npt.NDArray[np.float64] | None = None
@@ -108,6 +108,20 @@ class SurfaceCoupling:
         self._start_nodal: npt.NDArray[np.float64] | None = None
         self._start_time_s = 0.0
         self._clock_s: float | None = None
+
+    def _contact(
+        self, X: npt.NDArray[np.float64], V: npt.NDArray[np.float64], prepared: Any = None
+    ) -> ContactResult:
+        """The contact of the droplet's current state with the face at ``X`` (n_nodes, 3)
+        moving at ``V``; ``prepared`` is what :meth:`_prepare_step` returned."""
+        raise NotImplementedError
+
+    def _prepare_step(
+        self, X0: npt.NDArray[np.float64], X1: npt.NDArray[np.float64], reach: float = 1.0
+    ) -> Any:
+        """What the face's contact can reuse over one structural step from ``X0`` to ``X1``
+        (``reach = 2``: the face extrapolated by up to one more step); None by default."""
+        return None
 
     def checkpoint_state(self) -> dict[str, npt.NDArray[np.float64]]:
         """The droplet's state, the last sub-step's nodal contact force and, straddling, the
@@ -134,25 +148,6 @@ class SurfaceCoupling:
             self._clock_s = float(saved["clock_s"][0])
         else:
             self._clock_s = None
-
-    def _contact(
-        self, X: npt.NDArray[np.float64], V: npt.NDArray[np.float64], bins: QuadBins | None = None
-    ) -> ContactResult:
-        s = self.solver
-        return compute_contact(s.x_m, s.v_m_s, X, V, self.quads, self.law, bins)
-
-    def _bins_for_step(
-        self, X0: npt.NDArray[np.float64], X1: npt.NDArray[np.float64], reach: float = 1.0
-    ) -> QuadBins:
-        """Quad bins valid for the whole step: the boxes at ``X0``, dilated by the contact
-        margin plus ``reach`` times the largest nodal motion ``|X1 - X0|``, hold the boxes of
-        every interpolated face (``reach = 2`` also those extrapolated by up to one more
-        step), so the bins are built once per structural step, not per sub-step (the nearest
-        quad of a particle is the same)."""
-        d = X1 - X0
-        motion = float(np.sqrt((d * d).sum(axis=1)).max()) if d.size else 0.0
-        margin = max(self.law.distance_m, self.law.search_depth_m)
-        return build_quad_bins(X0, self.quads, margin + reach * motion)
 
     def _part_weights(self, a_s: float, b_s: float, end_s: float) -> tuple[float, float]:
         """The weights of the last sub-step's start and end forces (``_start_nodal`` at
@@ -206,7 +201,7 @@ class SurfaceCoupling:
         V = (X1 - X0) / dt_s if surface_v_m_s is None else np.asarray(surface_v_m_s, float)
         t0 = s.time_s if self._clock_s is None else self._clock_s
         t1 = t0 + dt_s
-        bins = self._bins_for_step(X0, X1, 2.0 if straddle else 1.0)
+        bins = self._prepare_step(X0, X1, 2.0 if straddle else 1.0)
         if self._last_nodal is None:
             res = self._contact(X0, V, bins)
             s.compute_rates(res.particle_force_N)
@@ -243,3 +238,51 @@ class SurfaceCoupling:
         if res is None:
             res = self._contact(X1, V, bins)
         return CouplingStep(impulse, impulse / dt_s, n_sub, pen, res, self._pending(t1))
+
+
+class SurfaceCoupling(FaceCoupling):
+    """:class:`FaceCoupling` against a moving face of quads (:func:`sph.contact.compute_contact`).
+
+    Attributes:
+        quads: Face connectivity (n_quads, 4), counter-clockwise seen from the droplet.
+    """
+
+    def __init__(
+        self,
+        solver: DropletSolver,
+        quads: npt.NDArray[np.int64],
+        law: ContactLaw | None = None,
+        substepping: str = "aligned",
+    ) -> None:
+        """Create the coupling.
+
+        Args:
+            solver: The droplet solver (its state is advanced in place).
+            quads: Face connectivity (n_quads, 4).
+            law: Contact law; default ``solver.contact_law``.
+            substepping: One of :data:`SUBSTEPPING`.
+
+        Raises:
+            ValueError: For another ``substepping``.
+        """
+        super().__init__(solver, law, substepping)
+        self.quads = np.ascontiguousarray(quads, dtype=np.int64)
+
+    def _contact(
+        self, X: npt.NDArray[np.float64], V: npt.NDArray[np.float64], prepared: Any = None
+    ) -> ContactResult:
+        s = self.solver
+        return compute_contact(s.x_m, s.v_m_s, X, V, self.quads, self.law, prepared)
+
+    def _prepare_step(
+        self, X0: npt.NDArray[np.float64], X1: npt.NDArray[np.float64], reach: float = 1.0
+    ) -> QuadBins:
+        """Quad bins valid for the whole step: the boxes at ``X0``, dilated by the contact
+        margin plus ``reach`` times the largest nodal motion ``|X1 - X0|``, hold the boxes of
+        every interpolated face (``reach = 2`` also those extrapolated by up to one more
+        step), so the bins are built once per structural step, not per sub-step (the nearest
+        quad of a particle is the same)."""
+        d = X1 - X0
+        motion = float(np.sqrt((d * d).sum(axis=1)).max()) if d.size else 0.0
+        margin = max(self.law.distance_m, self.law.search_depth_m)
+        return build_quad_bins(X0, self.quads, margin + reach * motion)

@@ -2,8 +2,9 @@
 
 ANCM's hypothesis is "the pressure a rigid wall feels, applied to the soft substrate". This
 module measures that pressure: the SPH droplet of a case hits the rigid wall
-(:func:`sph.run_rigid_wall`), and every step the wall's nodal contact forces f_i (along +z) at
-the radii r_i are projected onto radial hat functions phi_k of width dr centred at
+(:func:`sph.run_rigid_wall`, or :func:`sph.axisymmetric.run_rigid_wall_axisymmetric` for
+``[sph] geometry = "axisymmetric"``), and every step the wall's nodal contact forces f_i (along
++z) at the radii r_i are projected onto radial hat functions phi_k of width dr centred at
 r_k = k dr,
 
     P_k(t) = sum_i f_i(t) phi_k(r_i) / A_k,    A_k = int phi_k 2 pi r dr
@@ -11,9 +12,13 @@ r_k = k dr,
 
 so that the piecewise-linear profile p(r) = sum_k P_k phi_k(r), which is what
 :class:`~ancm_fenicsx.loads.table.TabulatedLoad` interpolates, carries exactly the wall force:
-2 pi int p r dr = sum_i f_i. The table's samples are centred moving averages of P_k over a
-window equal to the sample interval (the impulse of each ring is kept, the per-step lattice
-noise is not); time counts from first contact.
+2 pi int p r dr = sum_i f_i. On the 3D wall f_i is the force on grid node i at (x_i, y_i),
+r_i = hypot(x_i, y_i); on the axisymmetric wall (a line of nodes in r, nodes every dr from the
+axis) f_i is the whole ring's force at r_i (its nodal force in the substrate's 2 pi r
+weighting), and a ring of radius r_i is a set of point forces all at r_i: the same
+projection, exact for the nodes on the hat functions' centres. The table's samples are
+centred moving averages of P_k over a window equal to the sample interval (the impulse of
+each ring is kept, the per-step lattice noise is not); time counts from first contact.
 
 The file holds the table twice: in SI units (``t_s``, ``r_m``, ``p_Pa``, for ``[load] model =
 "table"`` and this droplet) and dimensionless (``t_nondim`` = t U0/R0, ``r_nondim`` = r/R0,
@@ -140,6 +145,17 @@ def write_rigid_wall_table(
     return path
 
 
+def _rigid_wall_runner(geometry: str):
+    """The rigid-wall run of a droplet geometry (same arguments, same result)."""
+    if geometry == "axisymmetric":
+        from sph.axisymmetric import run_rigid_wall_axisymmetric
+
+        return run_rigid_wall_axisymmetric
+    import sph
+
+    return sph.run_rigid_wall
+
+
 def make_rigid_wall_table(
     case,
     path: str | Path,
@@ -149,9 +165,11 @@ def make_rigid_wall_table(
 ) -> Path:
     """Run a case's SPH droplet on the rigid wall and write its pressure table.
 
-    The droplet is the case's ``[droplet]`` with its ``[sph]`` spacing and sound speed; the
-    run lasts ``[run] end_time_s`` after first contact. The wall grid's spacing and the ring
-    width are dx (the particle spacing) unless ``ring_width_m`` is given.
+    The droplet is the case's ``[droplet]`` with its ``[sph]`` spacing, sound speed and
+    geometry (``"3d"``: :func:`sph.run_rigid_wall`, ``"axisymmetric"``:
+    :func:`sph.axisymmetric.run_rigid_wall_axisymmetric`); the run lasts ``[run] end_time_s``
+    after first contact. The wall's node spacing and the ring width are dx (the particle
+    spacing) unless ``ring_width_m`` is given.
 
     Args:
         case: a resolved case.
@@ -159,9 +177,8 @@ def make_rigid_wall_table(
         sample_interval_s: the table's time step, also its averaging window [s].
         ring_width_m: dr [m] (default dx).
     """
-    from sph import run_rigid_wall
-
     d, sph = case.droplet, case.sph
+    run_rigid_wall = _rigid_wall_runner(sph.geometry)
     dr = sph.dx_m if ring_width_m is None else float(ring_width_m)
     rec: dict[str, Any] = {}
 
@@ -196,7 +213,8 @@ def make_rigid_wall_table(
         "dx_m": result.dx_m,
         "sound_speed_m_s": result.c0_m_s,
         "n_particles": result.n_particles,
-        "distribution": sph.distribution,
+        "droplet_geometry": sph.geometry,
+        "distribution": sph.distribution if sph.geometry == "3d" else "semicircle-arcs",
         "contact_damping_ratio": sph.contact_damping_ratio,
         "sample_interval_s": sample_interval_s,
         "window_s": sample_interval_s,

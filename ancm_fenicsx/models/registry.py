@@ -100,7 +100,8 @@ def register(model: Model) -> Model:
     return model
 
 
-#: a load p(r, t) on the undeformed face runs on the axisymmetric substrate too
+#: a load p(r, t) on the undeformed face, and the SPH droplet (rings on the (r, z) section),
+#: run on the axisymmetric substrate too
 _ANY_GEOMETRY = ("3d", "axisymmetric")
 
 register(
@@ -134,13 +135,14 @@ register(
 register(
     Model(
         "sph",
-        "ancm_fenicsx.models.sph_droplet:SPHCoupler",
+        "ancm_fenicsx.models.sph_droplet:coupler_for",  # the droplet of the substrate's geometry
         "SPH droplet coupled two-way to the substrate by penalty contact",
         sections=("sph",),
         full_model_only=True,
         smoothed_force=True,
         relative_cost=2.5,
         line_style="-",
-        check="ancm_fenicsx.config:check_contact_resolution",
+        check="ancm_fenicsx.config:check_coupled_droplet",
+        geometries=_ANY_GEOMETRY,
     )
 )

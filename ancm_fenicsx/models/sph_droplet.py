@@ -22,13 +22,18 @@ Coupling per FE step [t_n, t_n+1] (explicit, staggered):
    last sub-step still to be delivered) are then equal and opposite every step, to round-off
    (reported as ``droplet/momentum_balance``).
 
-A :class:`~ancm_fenicsx.models.base.Loading` (``MODELS["sph"]``, full model only).
+One class per substrate geometry, sharing this exchange through :class:`DropletCoupler`:
+:class:`SPHCoupler` (the 3D droplet on the block's face of quads) and
+:class:`~ancm_fenicsx.models.sph_axisymmetric.AxisymmetricSPHCoupler` (the ring droplet on
+the (r, z) section's line of segments). :func:`coupler_for` builds the one of the case's
+``[substrate] geometry``: the loading of ``MODELS["sph"]`` (full model only).
 """
 
 from __future__ import annotations
 
+import importlib
 import time
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from mpi4py import MPI
@@ -37,19 +42,40 @@ from ancm_fenicsx.io.results import FORCE_WINDOW_S, moving_average, trapezoid
 from ancm_fenicsx.models.base import BaseLoading, LoadingContext
 from ancm_fenicsx.substrate.solver import SubstrateState
 
-if TYPE_CHECKING:
-    pass
+__all__ = ["COUPLERS", "DropletCoupler", "SPHCoupler", "coupler_for", "wait_for_root"]
 
-__all__ = ["SPHCoupler", "wait_for_root"]
+#: ``[substrate] geometry`` -> the ``"module:class"`` of its coupled droplet
+COUPLERS: dict[str, str] = {
+    "3d": "ancm_fenicsx.models.sph_droplet:SPHCoupler",
+    "axisymmetric": "ancm_fenicsx.models.sph_axisymmetric:AxisymmetricSPHCoupler",
+}
 
 
-class SPHCoupler(BaseLoading):
-    """Face exchange, droplet sub-cycling and droplet outputs for one coupled run.
+def coupler_for(ctx: LoadingContext) -> DropletCoupler:
+    """The coupled droplet of the case's ``[substrate] geometry`` (:data:`COUPLERS`)."""
+    module, _, name = COUPLERS[ctx.case.substrate.geometry].partition(":")
+    return getattr(importlib.import_module(module), name)(ctx)
+
+
+class DropletCoupler(BaseLoading):
+    """Face exchange, droplet sub-cycling and droplet outputs for one coupled run, for any
+    face: a subclass builds the droplet and its coupling on the gathered face
+    (:meth:`_droplet_on_face`) and says how its particles are written (:meth:`_written`).
+
+    The face (``ctx.face``) gathers (u, v) of its owned nodes as (n, 6) rows and scatters
+    (n, 3) nodal forces, in Cartesian components on the 3D block, cylindrical (r, theta, z)
+    ones on the axisymmetric section; rank 0 holds the face in a canonical order (``ids``) as
+    reference points ``X_ref`` (n, 3) in those components.
 
     Args:
         ctx: the loading context; reads the case's ``[droplet]`` and ``[sph]`` sections. The
             case's pressure load is not applied: the droplet's particles load the face.
     """
+
+    #: the ``[substrate] geometry`` the class couples to
+    geometry = ""
+    #: the columns of ``droplet.h5``'s ``x_m`` and ``v_m_s`` (an attribute of each output)
+    components = "x y z"
 
     def __init__(self, ctx: LoadingContext):
         self.comm = comm = ctx.comm
@@ -69,35 +95,35 @@ class SPHCoupler(BaseLoading):
             ctx.case.droplet.speed_m_s
         )
 
+    def _droplet_on_face(self, ctx: LoadingContext, xy: np.ndarray) -> str:
+        """Rank 0: from the gathered face nodes' ``xy`` (n, 2), set ``ids``, ``X_ref``,
+        ``droplet`` and ``coupling`` (a :class:`sph.coupling.FaceCoupling`); returns the
+        face's description for the log ("12,345 face quads")."""
+        raise NotImplementedError
+
+    def _written(self, values: np.ndarray) -> np.ndarray:
+        """A particle vector field (N, 3) as ``droplet.h5`` stores it (default: as it is)."""
+        return values
+
     def _set_up_droplet(self, ctx: LoadingContext, xy: np.ndarray) -> None:
-        """Rank 0: the face as a tensor grid, the droplet and its contact; returns the time of
-        first contact [s]."""
-        from sph import DropletSolver, use_all_cores
-        from sph.coupling import SurfaceCoupling
+        """Rank 0: the face, the droplet and its contact, the exchange buffers."""
+        from sph import use_all_cores
 
         threads = use_all_cores()  # the other ranks sleep while the droplet advances
-        self.ids, self.X_ref, quads = _face_grid(xy)
+        contact_on = self._droplet_on_face(ctx, xy)
         self._recv = np.zeros((xy.shape[0], 6))
         self.X0 = self.X_ref.copy()
         self.X1 = self.X_ref.copy()
         self.V = np.zeros_like(self.X_ref)
         self._force_rows = np.zeros((xy.shape[0], 3))
-        d = ctx.case.droplet
-        self.droplet = DropletSolver.from_droplet(
-            d.radius_m,
-            d.speed_m_s,
-            d.density_kg_m3,
-            d.kinematic_viscosity_m2_s,
-            ctx.case.sph_parameters,
-        )
-        self.coupling = SurfaceCoupling(self.droplet, quads, substepping=ctx.case.sph.substepping)
         self.p0 = float(self.droplet.momentum_kg_m_s()[2])
         self.ke0 = float(self.droplet.kinetic_energy_J())
+        d = ctx.case.droplet
         ctx.say(
-            f"  SPH droplet: {self.droplet.n_particles:,} particles, dx = "
+            f"  SPH droplet ({self.geometry}): {self.droplet.n_particles:,} particles, dx = "
             f"{self.droplet.dx_m * 1e6:.1f} um, c0 = {self.droplet.c0_m_s:.4g} m/s "
-            f"({self.droplet.c0_m_s / d.speed_m_s:.0f} U0), contact on {quads.shape[0]:,} "
-            f"face quads; SPH state on rank 0, {threads} thread(s)"
+            f"({self.droplet.c0_m_s / d.speed_m_s:.0f} U0), contact on {contact_on}; SPH state "
+            f"on rank 0, {threads} thread(s)"
         )
         self._row: dict[str, float] = {}
         self._impulse_z = 0.0
@@ -106,7 +132,10 @@ class SPHCoupler(BaseLoading):
 
     # -------------------------------------------------------------- hooks for the run loop
     def attributes(self) -> dict[str, Any]:
-        info = {"coupling": "penalty contact, SPH sub-cycled in each FE step, state on rank 0"}
+        info = {
+            "coupling": "penalty contact, SPH sub-cycled in each FE step, state on rank 0",
+            "sph.geometry": self.geometry,
+        }
         if self.rank0:
             s = self.droplet.summary()
             info.update({f"sph.{k}": v for k, v in s.items() if isinstance(v, (int, float, str))})
@@ -213,9 +242,11 @@ class SPHCoupler(BaseLoading):
         with h5py.File(self.out / "droplet.h5", mode) as f:
             g = f.create_group(name)
             # in the initial particles' order, so a particle keeps its index across outputs
-            g["x_m"], g["v_m_s"] = d.by_id(d.x_m), d.by_id(d.v_m_s)
+            g["x_m"] = self._written(d.by_id(d.x_m))
+            g["v_m_s"] = self._written(d.by_id(d.v_m_s))
             g["p_Pa"] = d.by_id(d.pressure_Pa())
             g.attrs["time_s"] = t_s
+            g.attrs["components"] = self.components
         self._outputs.append((t_s, name))
         self._write_xdmf()
 
@@ -255,6 +286,7 @@ class SPHCoupler(BaseLoading):
         d = self.droplet
         return {
             "time_origin_s": self.time_origin_s,
+            "sph_geometry": self.geometry,
             "sph_particles": d.n_particles,
             "sph_dx_m": d.dx_m,
             "sph_sound_speed_m_s": d.c0_m_s,
@@ -269,6 +301,29 @@ class SPHCoupler(BaseLoading):
             ),
             "max_penetration_m": float(history.series("droplet/max_penetration").max(initial=0)),
         }
+
+
+class SPHCoupler(DropletCoupler):
+    """The 3D droplet (:class:`sph.DropletSolver`) on the block's impact face, a tensor grid
+    of quads (:class:`sph.coupling.SurfaceCoupling`); ``droplet.h5`` holds (x, y, z)."""
+
+    geometry = "3d"
+
+    def _droplet_on_face(self, ctx: LoadingContext, xy: np.ndarray) -> str:
+        from sph import DropletSolver
+        from sph.coupling import SurfaceCoupling
+
+        self.ids, self.X_ref, quads = _face_grid(xy)
+        d = ctx.case.droplet
+        self.droplet = DropletSolver.from_droplet(
+            d.radius_m,
+            d.speed_m_s,
+            d.density_kg_m3,
+            d.kinematic_viscosity_m2_s,
+            ctx.case.sph_parameters,
+        )
+        self.coupling = SurfaceCoupling(self.droplet, quads, substepping=ctx.case.sph.substepping)
+        return f"{quads.shape[0]:,} face quads"
 
 
 def _face_grid(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -32,8 +32,10 @@ u_r = 0 (the only condition there; no quadrature point lies on it). The time loo
 step, the energy balance and the checkpoints are
 :class:`~ancm_fenicsx.substrate.solver.ExplicitSolver`'s.
 
-The same models run (the loads of t and r: ``ancm``, ``ancm-rw``); the SPH droplet and the
-geometry-aware load need the 3D face.
+The loads of t and r run on it (``ancm``, ``ancm-rw``), and the coupled axisymmetric SPH
+droplet (``sph``, :class:`~ancm_fenicsx.models.sph_axisymmetric.AxisymmetricSPHCoupler`) through
+the face's gather and scatter in cylindrical components; the geometry-aware load needs the
+3D face.
 """
 
 from __future__ import annotations
@@ -184,11 +186,15 @@ class AxisymmetricOperator(AssembledOperator):
 
 class AxisymmetricFace:
     """The impact face z = 0 of the (r, z) section as this rank sees it: what the loads of
-    r and t read (:class:`~ancm_fenicsx.substrate.face.FaceQuadrature`, ``z_dof_mask``).
+    r and t read (:class:`~ancm_fenicsx.substrate.face.FaceQuadrature`, ``z_dof_mask``) and
+    what a coupled droplet exchanges (:meth:`gather`, :meth:`scatter`: the interface of the 3D
+    :class:`~ancm_fenicsx.substrate.face.ImpactFace`, in cylindrical components
+    (r, theta, z) with theta's zero: the response is torsionless).
 
     Attributes:
         owned_nodes: the owned nodes on z = 0 (local indices), shape (n,).
         owned_xy_m: their (r, 0) [m], shape (n, 2) (the face's ray y = 0).
+        owned_dofs: the (u_r, u_z) dofs of the owned face nodes, shape (n, 2).
         segments: the two nodes (local, incl. ghosts; increasing r) of every impact edge of a
             cell this rank owns, shape (n_seg, 2); ``segment_r_m`` their radii.
         z_dof_mask: 1.0 on the z-dofs of the owned face nodes, 0 elsewhere (owned dofs).
@@ -203,10 +209,26 @@ class AxisymmetricFace:
         self.owned_xy_m = np.column_stack(
             [coords[self.owned_nodes, 0], np.zeros(self.owned_nodes.size)]
         )
+        self.owned_dofs = (2 * self.owned_nodes[:, None] + np.arange(2)[None, :]).astype(np.int64)
         mask = np.zeros((imap.size_local, 2))
         mask[self.owned_nodes, 1] = 1.0
         self.z_dof_mask = mask.ravel()
         self.segments, self.segment_r_m = self._segments(coords, facet_tags, tag)
+
+    def gather(self, u_owned: np.ndarray, v_owned: np.ndarray, out: np.ndarray) -> None:
+        """(u, v) of the owned face nodes into ``out`` (n, 6) [m, m/s] as (r, theta, z)
+        components (theta's zero): (u_r, 0, u_z, v_r, 0, v_z)."""
+        out[:, 1] = out[:, 4] = 0.0
+        for c, col in ((0, 0), (1, 2)):
+            out[:, col] = u_owned[self.owned_dofs[:, c]]
+            out[:, 3 + col] = v_owned[self.owned_dofs[:, c]]
+
+    def scatter(self, rows_N: np.ndarray, out_owned: np.ndarray) -> None:
+        """Whole-ring forces per owned face node (n, 3) [N] as (F_r, F_theta, F_z) into an
+        owned-dof vector (F_theta, zero for a torsionless load, is not read; other entries
+        kept)."""
+        out_owned[self.owned_dofs[:, 0]] = rows_N[:, 0]
+        out_owned[self.owned_dofs[:, 1]] = rows_N[:, 2]
 
     def _segments(self, coords, facet_tags, tag):
         mesh = self.V.mesh

@@ -11,18 +11,22 @@ equations, mirror particles across the axis and a 2D Wendland C2 kernel. Modules
 * :mod:`sph.axisymmetric.droplet` - the initial droplet (concentric semicircular arcs),
 * :mod:`sph.axisymmetric.solver` - :class:`AxisymmetricDropletSolver`,
 * :mod:`sph.axisymmetric.contact` - ring / segment penalty contact,
-* :mod:`sph.axisymmetric.rigid` - :func:`run_rigid_wall_axisymmetric`.
+* :mod:`sph.axisymmetric.rigid` - :func:`run_rigid_wall_axisymmetric`,
+* :mod:`sph.axisymmetric.coupling` - :class:`SegmentCoupling`, the sub-cycling against a
+  moving line of segments (the coupled model's face).
 
 See docs/sph_axisymmetric.md.
 """
 
 from .contact import compute_segment_contact, flat_wall_line
+from .coupling import SegmentCoupling
 from .droplet import make_axisymmetric_droplet, semicircle_arcs
 from .rigid import run_rigid_wall_axisymmetric
 from .solver import AxisymmetricDropletSolver
 
 __all__ = [
     "AxisymmetricDropletSolver",
+    "SegmentCoupling",
     "compute_segment_contact",
     "flat_wall_line",
     "make_axisymmetric_droplet",

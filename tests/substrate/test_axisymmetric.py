@@ -304,7 +304,7 @@ def test_one_and_two_ranks_agree(comm):
 @pytest.mark.parametrize(
     "model, extra, message",
     [
-        ("sph", [], "runs on '3d' only"),
+        ("sph", ['sph.geometry="3d"'], "needs the substrate's geometry"),
         ("ancm-ga", [], "runs on '3d' only"),
         ("ancm", ["run.quarter=true"], "has no meaning"),
     ],
