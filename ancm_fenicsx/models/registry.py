@@ -135,7 +135,7 @@ register(
 register(
     Model(
         "sph",
-        "ancm_fenicsx.models.sph_droplet:coupler_for",  # the droplet of the substrate's geometry
+        "ancm_fenicsx.models.sph_droplet:DropletCoupler",  # of the substrate's geometry
         "SPH droplet coupled two-way to the substrate by penalty contact",
         sections=("sph",),
         full_model_only=True,

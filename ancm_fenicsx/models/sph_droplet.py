@@ -25,8 +25,9 @@ Coupling per FE step [t_n, t_n+1] (explicit, staggered):
 One class per substrate geometry, sharing this exchange through :class:`DropletCoupler`:
 :class:`SPHCoupler` (the 3D droplet on the block's face of quads) and
 :class:`~ancm_fenicsx.models.sph_axisymmetric.AxisymmetricSPHCoupler` (the ring droplet on
-the (r, z) section's line of segments). :func:`coupler_for` builds the one of the case's
-``[substrate] geometry``: the loading of ``MODELS["sph"]`` (full model only).
+the (r, z) section's line of segments). ``DropletCoupler(ctx)`` builds the one of the case's
+``[substrate] geometry`` (:data:`COUPLERS`): the loading of ``MODELS["sph"]`` (full model
+only).
 """
 
 from __future__ import annotations
@@ -42,19 +43,13 @@ from ancm_fenicsx.io.results import FORCE_WINDOW_S, moving_average, trapezoid
 from ancm_fenicsx.models.base import BaseLoading, LoadingContext
 from ancm_fenicsx.substrate.solver import SubstrateState
 
-__all__ = ["COUPLERS", "DropletCoupler", "SPHCoupler", "coupler_for", "wait_for_root"]
+__all__ = ["COUPLERS", "DropletCoupler", "SPHCoupler", "wait_for_root"]
 
 #: ``[substrate] geometry`` -> the ``"module:class"`` of its coupled droplet
 COUPLERS: dict[str, str] = {
     "3d": "ancm_fenicsx.models.sph_droplet:SPHCoupler",
     "axisymmetric": "ancm_fenicsx.models.sph_axisymmetric:AxisymmetricSPHCoupler",
 }
-
-
-def coupler_for(ctx: LoadingContext) -> DropletCoupler:
-    """The coupled droplet of the case's ``[substrate] geometry`` (:data:`COUPLERS`)."""
-    module, _, name = COUPLERS[ctx.case.substrate.geometry].partition(":")
-    return getattr(importlib.import_module(module), name)(ctx)
 
 
 class DropletCoupler(BaseLoading):
@@ -67,10 +62,19 @@ class DropletCoupler(BaseLoading):
     ones on the axisymmetric section; rank 0 holds the face in a canonical order (``ids``) as
     reference points ``X_ref`` (n, 3) in those components.
 
+    ``DropletCoupler(ctx)`` itself builds the subclass of the case's ``[substrate]
+    geometry`` (:data:`COUPLERS`), as ``pathlib.Path`` builds its platform's class.
+
     Args:
         ctx: the loading context; reads the case's ``[droplet]`` and ``[sph]`` sections. The
             case's pressure load is not applied: the droplet's particles load the face.
     """
+
+    def __new__(cls, ctx: LoadingContext):
+        if cls is DropletCoupler:
+            module, _, name = COUPLERS[ctx.case.substrate.geometry].partition(":")
+            cls = getattr(importlib.import_module(module), name)
+        return super().__new__(cls)
 
     #: the ``[substrate] geometry`` the class couples to
     geometry = ""

@@ -150,10 +150,11 @@ def test_the_table_and_the_coupled_droplet_take_the_same_sph_keys(overrides, mon
     assert seen["params"] == p
 
 
-@pytest.fixture(scope="module")
-def coarse_table(tmp_path_factory):
-    """The rigid-wall table of case 1's droplet at R0/8 over its first 0.6 ms (rank 0 makes
-    it; the SPH droplet is serial)."""
+@pytest.fixture(scope="module", params=["3d", "axisymmetric"])
+def coarse_table(request, tmp_path_factory):
+    """The rigid-wall table of case 1's droplet at R0/8 over its first 0.6 ms, of the 3D
+    droplet and of the ring droplet (``[sph] geometry``; rank 0 makes it, the SPH droplet is
+    serial)."""
     import h5py
     from mpi4py import MPI
 
@@ -164,7 +165,8 @@ def coarse_table(tmp_path_factory):
     comm = MPI.COMM_WORLD
     folder = tmp_path_factory.mktemp("rw") if comm.rank == 0 else None
     path = comm.bcast(str(folder / "rw8.h5") if folder else None, root=0)
-    case = load_case(REPO / "cases/case1.toml", ["sph.dx_m=1.875e-4", "run.end_time_s=6e-4"])
+    overrides = ["sph.dx_m=1.875e-4", "run.end_time_s=6e-4", f"sph.geometry='{request.param}'"]
+    case = load_case(REPO / "cases/case1.toml", overrides)
     if comm.rank == 0:
         make_rigid_wall_table(case, path, say=lambda *a, **k: None)
     comm.Barrier()
@@ -172,7 +174,21 @@ def coarse_table(tmp_path_factory):
         data = {k: f[k][()] for k in ("t_s", "r_m", "p_Pa", "wall/time_s", "wall/force_N")}
         data["attrs"] = dict(f.attrs)
     data["path"] = path
+    data["geometry"] = request.param
     return data
+
+
+def test_the_table_is_of_the_droplet_asked_for(coarse_table):
+    a = coarse_table["attrs"]
+    assert a["droplet_geometry"] == coarse_table["geometry"]
+    # the ring droplet at R0/8: 8 semicircular arcs of round(pi (k - 1/2)) points, 101 rings
+    n_rings = sum(round(math.pi * (k - 0.5)) for k in range(1, 9))
+    if coarse_table["geometry"] == "axisymmetric":
+        assert a["n_particles"] == n_rings
+    else:
+        assert a["n_particles"] > 10 * n_rings
+    # the wall impulse is the droplet's momentum lost, within the 0.6 ms: a good part of m U0
+    assert 0.2 < a["wall_impulse_N_s"] / a["droplet_momentum_N_s"] < 1.0
 
 
 def _table_force(d):
