@@ -12,7 +12,8 @@ module                  responsibility
 ======================= ==================================================================
 
 Imported here: the names of ``registry``; the other modules (``base``, ``face_load``,
-``geometry_aware``, ``sph_droplet``, ``sph_axisymmetric``) load dolfinx and are imported by their path.
+``geometry_aware``, ``sph_droplet``, ``sph_axisymmetric``) load dolfinx and are imported by
+their path.
 """
 
 from ancm_fenicsx.models import registry
