@@ -1,15 +1,86 @@
-"""Shared fixtures. The suite runs in serial and as ``mpirun -n 2 python -m mpi4py -m pytest``."""
+"""Shared fixtures. The suite runs in serial and as ``mpirun -n 2 python -m mpi4py -m pytest``.
+
+Two rules keep the 2-rank session from hanging on a failure (a per-test timeout,
+``[tool.pytest.ini_options] timeout``, turns any hang left into a failure with a traceback):
+
+- a check that only some ranks make (``if comm.rank == 0: assert ...``) and that a collective
+  follows goes in ``with all_ranks_agree(comm):``, so every rank leaves the block with the same
+  verdict and none waits in the collective for a rank that has already failed;
+- a fixture that runs something collective is computed by every rank and cached by its scope,
+  never by which test happened to ask for it first.
+
+Tests marked ``serial`` (no MPI in them, or a whole-machine resource such as threads) are
+deselected when the session has more than one rank: every rank would run the same thing.
+"""
 
 from __future__ import annotations
 
 import shutil
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
 from mpi4py import MPI
 
+__all__ = ["REPO", "RankFailure", "all_ranks_agree", "check_on_all_ranks"]
+
 REPO = Path(__file__).resolve().parents[1]
+
+
+class RankFailure(AssertionError):
+    """Raised on the ranks whose own checks passed when another rank's failed."""
+
+
+def check_on_all_ranks(comm: MPI.Comm, ok: bool, message: str = "") -> None:
+    """Fail on every rank if ``ok`` is false on any rank (a collective: every rank calls it).
+
+    Args:
+        comm: The communicator of the test.
+        ok: This rank's verdict.
+        message: What failed, reported with the ranks that failed.
+    """
+    verdicts = comm.allgather((bool(ok), message))
+    failed = [r for r, (good, _) in enumerate(verdicts) if not good]
+    if failed:
+        texts = "; ".join(f"rank {r}: {verdicts[r][1]}" for r in failed)
+        raise RankFailure(f"failed on rank(s) {failed}: {texts}")
+
+
+@contextmanager
+def all_ranks_agree(comm: MPI.Comm) -> Iterator[None]:
+    """Run a block of checks (on any subset of ranks); every rank leaves with the same verdict.
+
+    An exception in the block is caught, the verdicts are gathered (a collective: every rank
+    must reach the end of the block, so the block must not itself hold a collective), and the
+    exception is re-raised on the rank that raised it while the others raise ``RankFailure``.
+
+    Args:
+        comm: The communicator of the test.
+    """
+    error: BaseException | None = None
+    try:
+        yield
+    except (Exception, pytest.fail.Exception) as exc:  # every failure is gathered, re-raised
+        error = exc
+    message = "" if error is None else f"{type(error).__name__}: {error}"
+    verdicts = comm.allgather(message if error is not None else None)
+    if error is not None:
+        raise error
+    failed = {r: m for r, m in enumerate(verdicts) if m is not None}
+    if failed:
+        raise RankFailure(f"another rank failed: {failed}")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Deselect the ``serial`` tests in a session of more than one rank."""
+    if MPI.COMM_WORLD.size == 1:
+        return
+    serial = [item for item in items if item.get_closest_marker("serial") is not None]
+    if serial:
+        config.hook.pytest_deselected(items=serial)
+        items[:] = [item for item in items if item.get_closest_marker("serial") is None]
 
 
 @pytest.fixture

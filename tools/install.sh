@@ -3,8 +3,8 @@
 # made from /usr/bin/python3 with --system-site-packages, the package installed editable.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-pkgs="python3-dolfinx-real python3-gmsh python3-numba python3-h5py python3-matplotlib python3-pytest python3-hypothesis python3-venv python3-pip openmpi-bin"
-if ! /usr/bin/python3 -c "import dolfinx, gmsh, numba, h5py, matplotlib, pytest, hypothesis, mpi4py" >/dev/null 2>&1 \
+pkgs="python3-dolfinx-real python3-gmsh python3-numba python3-h5py python3-matplotlib python3-pytest python3-pytest-timeout python3-hypothesis python3-venv python3-pip openmpi-bin"
+if ! /usr/bin/python3 -c "import dolfinx, gmsh, numba, h5py, matplotlib, pytest, pytest_timeout, hypothesis, mpi4py" >/dev/null 2>&1 \
    || ! command -v mpirun >/dev/null 2>&1; then
   echo "installing Debian packages: $pkgs"
   sudo=""; [ "$(id -u)" -eq 0 ] || sudo="sudo"
