@@ -24,7 +24,7 @@ from pathlib import Path
 import pytest
 from mpi4py import MPI
 
-__all__ = ["REPO", "RankFailure", "all_ranks_agree", "check_on_all_ranks"]
+__all__ = ["REPO", "RankFailure", "all_ranks_agree", "check_on_all_ranks", "describe_figure"]
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -81,6 +81,43 @@ def pytest_collection_modifyitems(config, items):
     if serial:
         config.hook.pytest_deselected(items=serial)
         items[:] = [item for item in items if item.get_closest_marker("serial") is None]
+
+
+def describe_figure(fig) -> list[dict]:
+    """What a matplotlib figure shows, per axes (insets after their parent): title, axis labels,
+    the lines and their labels, the legend's entries, the meshes and images."""
+    axes = []
+    for ax in [a for parent in fig.axes for a in (parent, *parent.child_axes)]:
+        labels = [ln.get_label() for ln in ax.lines if not ln.get_label().startswith("_")]
+        legend = ax.get_legend()
+        axes.append(
+            {
+                "title": ax.get_title(),
+                "xlabel": ax.get_xlabel(),
+                "ylabel": ax.get_ylabel(),
+                "n_lines": len(ax.lines),
+                "labels": labels,
+                "legend": [t.get_text() for t in legend.get_texts()] if legend else [],
+                "n_meshes": len(ax.collections) + len(ax.images),
+            }
+        )
+    return axes
+
+
+@pytest.fixture
+def saved_figures(monkeypatch) -> dict[str, list[dict]]:
+    """File name -> ``describe_figure`` of every figure saved during the test."""
+    from matplotlib.figure import Figure
+
+    seen: dict[str, list[dict]] = {}
+    real = Figure.savefig
+
+    def recording(self, fname, *args, **kwargs):
+        seen[Path(fname).name] = describe_figure(self)
+        return real(self, fname, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", recording)
+    return seen
 
 
 @pytest.fixture

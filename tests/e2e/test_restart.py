@@ -20,7 +20,7 @@ from ancm_fenicsx.config import load_case
 from ancm_fenicsx.io.checkpoint import CheckpointError, RunLock
 from ancm_fenicsx.runner import RunInterrupted, run
 from ancm_fenicsx.substrate import solver as solver_module
-from tests.conftest import REPO
+from tests.conftest import REPO, all_ranks_agree
 from tests.e2e.test_run import COARSE as FE_COARSE
 from tests.models.test_sph_droplet import COARSE as SPH_BASE
 
@@ -88,7 +88,8 @@ def _assert_same_history(a, b, rtol):
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
-    """Each model's uninterrupted run (computed once per model, shared by every rank)."""
+    """Each model's uninterrupted run, computed once per model by every rank together (every
+    rank calls ``reference(model)``, whatever it then checks) and cached for the module."""
     from mpi4py import MPI
 
     comm = MPI.COMM_WORLD
@@ -124,10 +125,11 @@ def _interrupted(model, out, comm, monkeypatch, extra=()):
 def test_restart_equals_uninterrupted(shared_tmp, comm, monkeypatch, reference, model):
     out = shared_tmp / model
     n_done = _interrupted(model, out, comm, monkeypatch)
-    if comm.rank == 0:
-        partial = _history(out)
-        assert partial["attrs"]["status"] == "interrupted"
-        assert partial["time"].size == n_done
+    with all_ranks_agree(comm):  # before the collective run below
+        if comm.rank == 0:
+            partial = _history(out)
+            assert partial["attrs"]["status"] == "interrupted"
+            assert partial["time"].size == n_done
     s = run(_case(model), _model(model), out, comm, verbose=False, restart=True)
     assert s["complete"] and s["restarted_at_step"] == n_done
     # the continued run's time per step is of the steps it ran; its wall time adds the first's
@@ -157,12 +159,12 @@ def test_a_checkpoint_of_another_run_is_refused(shared_tmp, comm, monkeypatch):
     with pytest.raises(CheckpointError, match="model: 'ancm' -> 'ancm-ga'"):
         run(_case("ancm"), "ancm-ga", out, comm, verbose=False, restart=True)
     comm.Barrier()
-    if comm.rank == 0:  # a manifest written by a run on another number of ranks
-        manifest = next((out / "checkpoints").glob("*.json"))
-        data = json.loads(manifest.read_text())
-        data["spec"]["ranks"] += 1
-        manifest.write_text(json.dumps(data))
-    comm.Barrier()
+    with all_ranks_agree(comm):
+        if comm.rank == 0:  # a manifest written by a run on another number of ranks
+            manifest = next((out / "checkpoints").glob("*.json"))
+            data = json.loads(manifest.read_text())
+            data["spec"]["ranks"] += 1
+            manifest.write_text(json.dumps(data))
     with pytest.raises(CheckpointError, match=f"ranks: {comm.size + 1} -> {comm.size}"):
         run(_case("ancm"), "ancm", out, comm, verbose=False, restart=True)
 
@@ -186,20 +188,21 @@ def test_a_damaged_checkpoint_is_refused_and_the_previous_one_used(
     extra = ["run.checkpoint_interval_s=1e-9", "run.checkpoint_keep=0"]
     n_done = _interrupted("ancm", out, comm, monkeypatch, extra)
     comm.Barrier()
-    if comm.rank == 0:
-        newest = out / "checkpoints" / f"step-{n_done:09d}.rank{comm.size - 1:04d}.npz"
-        data = newest.read_bytes()
-        if damage == "truncated":
-            newest.write_bytes(data[: len(data) // 2])
-        elif damage == "corrupted":
-            newest.write_bytes(data[:100] + bytes([data[100] ^ 0xFF]) + data[101:])
-        else:
-            newest.with_name(f"step-{n_done:09d}.json").write_text('{"step": ')
-    comm.Barrier()
+    with all_ranks_agree(comm):
+        if comm.rank == 0:
+            newest = out / "checkpoints" / f"step-{n_done:09d}.rank{comm.size - 1:04d}.npz"
+            data = newest.read_bytes()
+            if damage == "truncated":
+                newest.write_bytes(data[: len(data) // 2])
+            elif damage == "corrupted":
+                newest.write_bytes(data[:100] + bytes([data[100] ^ 0xFF]) + data[101:])
+            else:
+                newest.with_name(f"step-{n_done:09d}.json").write_text('{"step": ')
     s = run(_case("ancm"), "ancm", out, comm, verbose=False, restart=True)
     assert s["restarted_at_step"] == n_done - 1  # the one before the damaged one
+    ref = reference("ancm")  # collective: every rank, before the rank-0 check
     if comm.rank == 0:
-        _assert_same_history(_history(reference("ancm")), _history(out), 1e-12)
+        _assert_same_history(_history(ref), _history(out), 1e-12)
 
 
 def test_a_second_run_on_the_same_folder_is_refused(shared_tmp, comm, capsys):

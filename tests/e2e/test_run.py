@@ -15,7 +15,7 @@ from ancm_fenicsx.cli import main as cli_main
 from ancm_fenicsx.config import load_case
 from ancm_fenicsx.runner import RunInterrupted, StopFlag, run
 from ancm_fenicsx.substrate import solver as solver_module
-from tests.conftest import REPO
+from tests.conftest import REPO, all_ranks_agree
 
 
 def run_case_main(argv):
@@ -161,17 +161,17 @@ def test_tabulated_load_runs_like_the_analytical_one(shared_tmp, comm, suffix):
     base = [*COARSE, f"run.dt_s={dt!r}", f"run.end_time_s={t_end!r}"]
     analytical = load_case(REPO / "cases/case1.toml", base)
     case_path = shared_tmp / f"table{suffix[1:]}.toml"
-    if comm.rank == 0:  # the case file and its table side by side
-        case_path.write_text((REPO / "cases/case1.toml").read_text())
-        # time nodes at the step times (exact in t); dr = 5 um in r
-        t_nodes = np.arange(0.0, t_end + 3 * dt, dt)
-        write_load_table(
-            case_pressure_load(analytical),
-            t_nodes,
-            np.linspace(0, 3e-3, 601),
-            shared_tmp / f"p{suffix}",
-        )
-    comm.Barrier()
+    with all_ranks_agree(comm):
+        if comm.rank == 0:  # the case file and its table side by side
+            case_path.write_text((REPO / "cases/case1.toml").read_text())
+            # time nodes at the step times (exact in t); dr = 5 um in r
+            t_nodes = np.arange(0.0, t_end + 3 * dt, dt)
+            write_load_table(
+                case_pressure_load(analytical),
+                t_nodes,
+                np.linspace(0, 3e-3, 601),
+                shared_tmp / f"p{suffix}",
+            )
     tabulated = load_case(case_path, [*base, "load.model=table", f"load.table_path=p{suffix}"])
     runs = {}
     for name, case in (("analytical", analytical), ("table", tabulated)):

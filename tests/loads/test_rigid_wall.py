@@ -159,15 +159,15 @@ def coarse_table(tmp_path_factory):
 
     from ancm_fenicsx.config import load_case
     from ancm_fenicsx.loads.rigid_wall import make_rigid_wall_table
-    from tests.conftest import REPO
+    from tests.conftest import REPO, all_ranks_agree
 
     comm = MPI.COMM_WORLD
     folder = tmp_path_factory.mktemp("rw") if comm.rank == 0 else None
     path = comm.bcast(str(folder / "rw8.h5") if folder else None, root=0)
     case = load_case(REPO / "cases/case1.toml", ["sph.dx_m=1.875e-4", "run.end_time_s=6e-4"])
-    if comm.rank == 0:
-        make_rigid_wall_table(case, path, say=lambda *a, **k: None)
-    comm.Barrier()
+    with all_ranks_agree(comm):  # a failure on rank 0 fails every rank, not a hang
+        if comm.rank == 0:
+            make_rigid_wall_table(case, path, say=lambda *a, **k: None)
     with h5py.File(path, "r") as f:
         data = {k: f[k][()] for k in ("t_s", "r_m", "p_Pa", "wall/time_s", "wall/force_N")}
         data["attrs"] = dict(f.attrs)

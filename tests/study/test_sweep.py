@@ -6,6 +6,7 @@ import csv
 import dataclasses
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,7 +28,7 @@ from ancm_fenicsx.study.limit import (
 )
 from ancm_fenicsx.study.study_file import Study
 from ancm_fenicsx.study.sweep import SweepError, finished_status, plan, sweep
-from tests.conftest import REPO
+from tests.conftest import REPO, all_ranks_agree
 
 CASE1 = str(REPO / "cases/case1.toml")
 TINY = {
@@ -372,14 +373,14 @@ def test_a_case_of_its_own_axes_and_an_unknown_one():
 
 def _study(out, *extra):
     study = out.parent / f"{out.name}.toml"
-    if MPI.COMM_WORLD.rank == 0:
-        lines = ["[study]", f"cases = [{CASE1!r}, {str(REPO / 'cases/case5.toml')!r}]"]
-        lines += ['models = ["ancm", "ancm-ga", "sph"]', "[overrides]"]
-        lines += [f'"{k}" = {json.dumps(v)}' for k, v in TINY.items()]
-        for model in ("ancm", "ancm-ga"):
-            lines += [f"[model_overrides.{model}]", '"run.quarter" = true']
-        study.write_text("\n".join(lines) + "\n")
-    MPI.COMM_WORLD.Barrier()
+    with all_ranks_agree(MPI.COMM_WORLD):
+        if MPI.COMM_WORLD.rank == 0:
+            lines = ["[study]", f"cases = [{CASE1!r}, {str(REPO / 'cases/case5.toml')!r}]"]
+            lines += ['models = ["ancm", "ancm-ga", "sph"]', "[overrides]"]
+            lines += [f'"{k}" = {json.dumps(v)}' for k, v in TINY.items()]
+            for model in ("ancm", "ancm-ga"):
+                lines += [f"[model_overrides.{model}]", '"run.quarter" = true']
+            study.write_text("\n".join(lines) + "\n")
     argv = ["study", str(study), "--out", str(out), "--t-end", "2e-4", "--quiet"]
     return cli_main(argv + list(extra))
 
@@ -387,24 +388,84 @@ def _study(out, *extra):
 def _mark(comm, run_dir, status):
     """Make a finished run look as if it had ended with ``status`` (rank 0 writes)."""
     comm.Barrier()
-    if comm.rank == 0:
-        p = run_dir / "summary.json"
-        s = json.loads(p.read_text())
-        s.update(complete=False, status=status)
-        p.write_text(json.dumps(s))
-    comm.Barrier()
+    with all_ranks_agree(comm):
+        if comm.rank == 0:
+            p = run_dir / "summary.json"
+            s = json.loads(p.read_text())
+            s.update(complete=False, status=status)
+            p.write_text(json.dumps(s))
 
 
-def _mtimes(out):
-    return {p.parent.name: p.stat().st_mtime_ns for p in sorted(out.glob("*/summary.json"))}
+@pytest.fixture
+def runs_started(monkeypatch, comm):
+    """A run counter: ``runs_started()`` (collective) gives the names of the runs the sweep
+    started since the last call, from every rank's sub-communicator."""
+    import ancm_fenicsx.study.sweep as sweep_module
+
+    started: list[str] = []
+    real = sweep_module.run
+
+    def counting(case, model, out, sub, *args, **kwargs):
+        if sub.rank == 0:
+            started.append(Path(out).name)
+        return real(case, model, out, sub, *args, **kwargs)
+
+    monkeypatch.setattr(sweep_module, "run", counting)
+
+    def names() -> list[str]:
+        gathered = sorted(n for part in comm.allgather(list(started)) for n in part)
+        started.clear()
+        return gathered
+
+    return names
+
+
+RUN_NAMES = sorted(f"case{n}-{m}" for n in (1, 5) for m in ("ancm", "ancm-ga", "sph"))
+#: per figure: the title (a part of it), the y label (a part) and the labels of its curves
+#: (legend entries; the study's 2 cases x 3 models, each model's force with eq. (4))
+FIGURE_CONTENT = {
+    "fig04_force_case1.png": ("Contact force", "contact force F [N]", 6),
+    "fig09_force_sph.png": ("SPH: contact force", "contact force F [N]", 3),
+    "fig10_force_ancm.png": ("ANCM: contact force", "contact force F [N]", 3),
+    "fig10ga_force_ancm-ga.png": ("ANCM-GA: contact force", "contact force F [N]", 3),
+    "fig12_displacement_r1mm.png": ("r = 1.0 mm", "$u_z$ at r = 1.0 mm", 6),
+}
+
+
+def _check_figures(saved):
+    for name in FIGURES:
+        if name.endswith(".png"):
+            assert name in saved, name  # every figure was drawn and saved
+    for name, (title, ylabel, n_labels) in FIGURE_CONTENT.items():
+        main = saved[name][0]
+        assert title in main["title"] and ylabel in main["ylabel"], (name, main)
+        assert main["xlabel"] == "time since impact T [ms]", name
+        assert len(main["legend"]) == n_labels, (name, main["legend"])
+    # the force figures of one model: eq. (4) and one curve per case, the stiffer case first
+    legend = saved["fig10_force_ancm.png"][0]["legend"]
+    assert legend[0] == "eq. (4)" and "E = 47,400 Pa" in legend[1] and "E = 4,740 Pa" in legend[2]
+    # fig. 12: every model of every case, an inset of the start of the impact
+    fig12 = saved["fig12_displacement_r1mm.png"]
+    assert len(fig12) == 2 and fig12[1]["title"] == "start of impact"
+    models = {label.split(":")[0] for label in fig12[0]["legend"]}
+    assert models == {"ANCM", "ANCM-GA", "SPH"}
+    # the limit figures and the error figure: one axes per metric at least, curves drawn
+    for name in ("limit.png", "limit_ancm-ga.png", "error_vs_E.png"):
+        assert saved[name] and all(ax["n_lines"] > 0 for ax in saved[name]), (name, saved[name])
 
 
 @pytest.mark.slow
-def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp, comm):
+def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(
+    shared_tmp, comm, runs_started, saved_figures
+):
     out = shared_tmp / "study"
     assert _study(out) == 0
+    assert runs_started() == RUN_NAMES
     for name in FIGURES:
-        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+        assert (out / name).is_file(), name
+    with all_ranks_agree(comm):
+        if comm.rank == 0:  # rank 0 draws the figures
+            _check_figures(saved_figures)
     table = (out / "table.md").read_text()
     for label in ("case1", "case5"):
         for model in ("ANCM", "SPH", "ANCM-GA"):
@@ -424,29 +485,22 @@ def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp
     by_E = {float(r["E_Pa"]): r for r in rows if r["model"] == "ANCM"}
     for E, e in zip(limits["peak_force"]["E_Pa"], limits["peak_force"]["errors"], strict=True):
         assert e == pytest.approx(float(by_E[E]["peak_force_error_vs_sph"]), rel=1e-9)
-    first = _mtimes(out)
-    assert len(first) == 6
 
     # a second call computes nothing
     comm.Barrier()
     assert _study(out) == 0
-    assert _mtimes(out) == first
+    assert runs_started() == []
 
     # a run left incomplete (what an interruption writes) is redone, and only that one
     _mark(comm, out / "case5-sph", "interrupted")
     assert _study(out) == 0
-    again = _mtimes(out)
-    assert again["case5-sph"] != first["case5-sph"]
-    assert {k: v for k, v in again.items() if k != "case5-sph"} == {
-        k: v for k, v in first.items() if k != "case5-sph"
-    }
+    assert runs_started() == ["case5-sph"]
     assert json.loads((out / "case5-sph" / "summary.json").read_text())["complete"]
 
     # a run that diverged would diverge again: it counts as done, and the study says so
     _mark(comm, out / "case1-ancm-ga", "unstable")
-    before = _mtimes(out)
     assert _study(out) == 3  # some run did not complete
-    assert _mtimes(out) == before
+    assert runs_started() == []
 
 
 @pytest.mark.parametrize(
@@ -457,14 +511,14 @@ def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp
         ("geometry_aware.follower", False, False),  # only ANCM-GA reads [geometry_aware]
     ],
 )
-def test_changed_parameters_are_recomputed(shared_tmp, comm, key, value, recomputed):
+def test_changed_parameters_are_recomputed(shared_tmp, comm, runs_started, key, value, recomputed):
     out = shared_tmp / f"changed-{key}"
     base = {**TINY, "run.quarter": True, "run.max_steps": 5}
     kw = dict(out=out, verbose=False, comm=comm)
     (r,) = sweep(plan(CASE1, E=[2e4], models=["ancm"], overrides=base), **kw)
-    t0 = (out / r.name / "summary.json").stat().st_mtime_ns
+    assert runs_started() == [r.name]
     (r,) = sweep(plan(CASE1, E=[2e4], models=["ancm"], overrides={**base, key: value}), **kw)
-    assert ((out / r.name / "summary.json").stat().st_mtime_ns != t0) == recomputed
+    assert runs_started() == ([r.name] if recomputed else [])
     if recomputed:
         assert r.history["attrs"][key] == value
 
