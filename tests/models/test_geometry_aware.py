@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-
 import h5py
 import numpy as np
 import pytest
@@ -15,7 +13,7 @@ from ancm_fenicsx.loads.case_load import case_pressure_load
 from ancm_fenicsx.models.base import LoadingContext
 from ancm_fenicsx.models.face_load import FaceLoad
 from ancm_fenicsx.models.geometry_aware import GeometryAwareLoad, droplet_momentum_kg_m_s
-from ancm_fenicsx.runner import RunInterrupted, build_solver, run
+from ancm_fenicsx.runner import build_solver, run
 from tests.conftest import REPO
 
 COARSE = [
@@ -84,21 +82,30 @@ def test_a_rigid_vertical_shift_changes_nothing_a_dilation_keeps_the_resultant(c
     assert comm.allreduce(differs, op=MPI.LOR)
 
 
+def test_a_folded_face_is_reported_as_the_loadings_failure(comm):
+    case = _case(5, ["geometry_aware.follower=true"])
+    solver, _, ga = _loads(case, comm, 1e-4)
+    ga.nodal_force(solver.state)
+    assert ga.failure() is None  # the undeformed face
+    # u_x = -2 x mirrors the face in x: every quadrature point's (x_,xi x x_,eta)_z flips sign
+    xyz = solver.V.tabulate_dof_coordinates()
+    solver.u_fn.x.array[0::3] = -2.0 * xyz[:, 0]
+    ga.nodal_force(solver.state)
+    message = ga.failure()
+    assert message is not None and "folded over at" in message and "follower = false" in message
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("follower", [True, False])
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
 def test_impulse_never_exceeds_the_droplet_momentum(shared_tmp, comm, n, follower):
     case = _case(n, [f"geometry_aware.follower={str(follower).lower()}", "run.end_time_s=1.6e-3"])
     out = shared_tmp / f"ga{n}-{follower}"
-    try:
-        s = run(case, "ancm-ga", out, comm, verbose=False)
-    except RunInterrupted:
-        # the follower load folds the softest substrates (docs/geometry_aware.md): the run
-        # stops with a reason; the bound must hold over what it did compute
-        assert follower and n >= 4
-        s = json.loads((out / "summary.json").read_text()) if comm.rank == 0 else None
-        s = comm.bcast(s, root=0)
-        assert s["status"] == "unstable" and "folded" in s["message"]
+    s = run(case, "ancm-ga", out, comm, verbose=False)
+    # every run completes on this coarse mesh (measured; on the paper's mesh case 5 with the
+    # follower folds at 0.15 ms, docs/geometry_aware.md): a fold is checked by
+    # test_a_folded_face_is_reported_as_the_loadings_failure
+    assert s["complete"] and s["status"] == "complete"
     bound = droplet_momentum_kg_m_s(case)
     if comm.rank == 0:
         with h5py.File(out / "history.h5", "r") as f:
@@ -106,12 +113,10 @@ def test_impulse_never_exceeds_the_droplet_momentum(shared_tmp, comm, n, followe
         dt = t[1] - t[0]
         # the central-difference update receives exactly sum_n F_n dt
         assert force.sum() * dt <= bound * (1.0 + 1e-12)
-        if s["complete"]:
-            assert force.sum() * dt == pytest.approx(s["load_impulse_N_s"], rel=1e-12)
-    if s["complete"]:
-        # eqs. (2)-(3) as written carry 1.70 m U0 by 1.39 ms: the bound must have acted
-        assert s["load_impulse_N_s"] == pytest.approx(bound, rel=1e-12)
-        assert 0.5e-3 < s["momentum_bound_reached_at_s"] < 1.39e-3
+        assert force.sum() * dt == pytest.approx(s["load_impulse_N_s"], rel=1e-12)
+    # eqs. (2)-(3) as written carry 1.70 m U0 by 1.39 ms: the bound must have acted
+    assert s["load_impulse_N_s"] == pytest.approx(bound, rel=1e-12)
+    assert 0.5e-3 < s["momentum_bound_reached_at_s"] < 1.39e-3
 
 
 @pytest.mark.parametrize("E", [1e7, 1e8])
