@@ -30,6 +30,9 @@ from ancm_fenicsx.config import (
 from meshes.substrate import graded_lines
 from tests.conftest import REPO
 
+# serial: no MPI in it; on 2 ranks every rank would run the same thing
+pytestmark = pytest.mark.serial
+
 PAPER_E = {1: 47400.0, 2: 20000.0, 3: 12000.0, 4: 10000.0, 5: 4740.0}
 CASE1 = REPO / "cases" / "case1.toml"
 R0, U0, RHO = 1.5e-3, 2.0, 815.546
@@ -390,9 +393,99 @@ def test_with_overrides_revalidates_and_leaves_the_original_untouched(case1):
     assert case1.flat() == before
 
 
+#: the case-file schema written out by hand (section -> key -> (type, default)): what a case
+#: file may hold and what it gets when it leaves a key out; a change here is a change of the
+#: case-file format and must be made on purpose, in both places
+INF, NAN = math.inf, math.nan
+DOCUMENTED_SCHEMA = {
+    "case": {"name": (str, "case"), "description": (str, "")},
+    "droplet": {
+        "radius_m": (float, REQUIRED),
+        "speed_m_s": (float, REQUIRED),
+        "density_kg_m3": (float, REQUIRED),
+        "kinematic_viscosity_m2_s": (float, REQUIRED),
+        "impact_angle_deg": (float, 90.0),
+    },
+    "substrate": {
+        "youngs_modulus_Pa": (float, REQUIRED),
+        "poisson_ratio": (float, REQUIRED),
+        "density_kg_m3": (float, REQUIRED),
+        "length_m": (float, REQUIRED),
+        "width_m": (float, REQUIRED),
+        "height_m": (float, REQUIRED),
+        "h_top_m": (float, REQUIRED),
+        "h_bottom_m": (float, REQUIRED),
+        "boundary": (str, "absorbing"),
+        "boundary_bottom": (str, ""),  # "": as boundary
+        "grading_start_m": (float, INF),
+        "grading_ratio": (float, 1.2),
+        "h_side_m": (float, 0.0),  # 0: no cap
+        "geometry": (str, "3d"),
+        "axisymmetric_radius": (str, "equal-area"),
+    },
+    "load": {
+        "model": (str, "analytical"),
+        "end_time_nondim": (float, 1.39e-3 * 2.0 / 1.5e-3),  # the paper's 1.39 ms, in R0/U0
+        "end_time_s": (float, NAN),  # nan: from end_time_nondim
+        "table_path": (str, ""),
+        "rigid_wall_table": (str, ""),
+        "quadrature_degree": (int, 4),
+    },
+    "run": {
+        "end_time_s": (float, REQUIRED),
+        "output_times_s": (list, [120e-6, 240e-6, 360e-6, 480e-6, 590e-6]),  # Fig. 5
+        "probe_radii_m": (list, [0.0, 0.5e-3, 1.0e-3, 1.5e-3, 2.0e-3]),  # Fig. 6
+        "probe_azimuths": (int, 1),
+        "dt_s": (float, 0.0),  # 0: automatic
+        "dt_safety": (float, 0.9),
+        "max_dt_s": (float, 0.0),
+        "quarter": (bool, False),
+        "progress_interval_s": (float, 10.0),
+        "bulk_viscosity": (float, 0.0),
+        "operator": (str, "structured"),
+        "max_steps": (int, 0),
+        "checkpoint_interval_s": (float, 300.0),
+        "checkpoint_keep": (int, 2),
+    },
+    "sph": {
+        "dx_m": (float, 0.0),  # 0: R0/24
+        "sound_speed_m_s": (float, 0.0),  # 0: 20 U0
+        "distribution": (str, "packed"),
+        "contact_damping_ratio": (float, 0.5),
+        "substepping": (str, "straddling"),
+    },
+    "geometry_aware": {
+        "follower": (bool, True),
+        "arrival": (str, "wetted-mean"),
+        "momentum_bound": (bool, True),
+    },
+}
+
+
+def _same_default(got, expected) -> bool:
+    if got is REQUIRED or expected is REQUIRED:
+        return got is expected
+    if isinstance(expected, float) and math.isnan(expected):
+        return isinstance(got, float) and math.isnan(got)
+    if isinstance(expected, float | list):
+        return type(got) is type(expected) and got == pytest.approx(expected, rel=1e-15)
+    return type(got) is type(expected) and got == expected
+
+
+def test_the_schema_is_the_documented_one():
+    assert list(SCHEMA) == list(DOCUMENTED_SCHEMA)
+    for section, keys in DOCUMENTED_SCHEMA.items():
+        assert list(SCHEMA[section]) == list(keys), section
+        for key, (kind, default) in keys.items():
+            got_kind, got_default, doc = SCHEMA[section][key]
+            assert got_kind is kind, f"{section}.{key}"
+            assert _same_default(got_default, default), (f"{section}.{key}", got_default)
+            assert doc.strip(), f"{section}.{key} has no description"
+
+
 def test_flat_holds_every_schema_key_resolved(case1):
     flat = case1.flat()
-    assert list(flat) == [f"{s}.{k}" for s, keys in SCHEMA.items() for k in keys]
+    assert list(flat) == [f"{s}.{k}" for s, keys in DOCUMENTED_SCHEMA.items() for k in keys]
     assert flat["substrate.boundary_bottom"] == "absorbing"
     assert flat["load.table_path"] is None and flat["run.dt_s"] is None
     assert flat["sph.sound_speed_m_s"] == 40.0 and flat["substrate.h_side_m"] == math.inf
@@ -414,17 +507,12 @@ def test_sections_are_typed_frozen_and_indexable(case1):
             setattr(section, next(iter(SCHEMA[name])), None)
         for f in dataclasses.fields(cls):
             assert f.type is not None and f.metadata["doc"] in (cls.__doc__ or "")
-            assert SCHEMA[name][f.name] == (
-                f.metadata["kind"],
-                f.metadata["default"],
-                f.metadata["doc"],
-            )
+            kind, default = DOCUMENTED_SCHEMA[name][f.name]
+            assert f.metadata["kind"] is kind and _same_default(f.metadata["default"], default)
     with pytest.raises(KeyError):
         case1["colour"]
     with pytest.raises(dataclasses.FrozenInstanceError):
         case1.source = "elsewhere"
-    assert SCHEMA["droplet"]["radius_m"][1] is REQUIRED
-    assert SCHEMA["run"]["max_steps"] == (int, 0, SCHEMA["run"]["max_steps"][2])
     assert OPERATORS == ("structured", "assembled")
 
 

@@ -21,13 +21,10 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from mpi4py import MPI
 
 from tests.conftest import REPO
 
-pytestmark = pytest.mark.skipif(
-    MPI.COMM_WORLD.size > 1, reason="launches its own mpirun: runs in the serial session"
-)
+pytestmark = pytest.mark.serial  # launches its own mpirun: runs in the serial session
 
 ANCM = str(Path(sys.executable).with_name("ancm"))
 CASE = [

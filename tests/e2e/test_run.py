@@ -225,6 +225,7 @@ def test_time_step_above_limit_exits_with_its_error(shared_tmp, capsys, comm):
         assert "above the stable limit" in capsys.readouterr().err
 
 
+@pytest.mark.serial
 def test_stop_flag_catches_sigterm():
     with StopFlag() as flag:
         signal.raise_signal(signal.SIGTERM)

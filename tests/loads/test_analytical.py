@@ -23,6 +23,9 @@ from ancm_fenicsx.loads.analytical import (
 from ancm_fenicsx.loads.table import TabulatedLoad, write_load_table
 from sph.impact import empirical_peak_force_N
 
+# serial: no MPI in it; on 2 ranks every rank would run the same thing
+pytestmark = pytest.mark.serial
+
 TABLE1 = dict(radius_m=1.5e-3, speed_m_s=2.0, density_kg_m3=815.546)
 END_NONDIM = 1.39e-3 * 2.0 / 1.5e-3  # the paper's 1.39 ms in units of R0/U0
 

@@ -23,6 +23,7 @@ def _wall(spacing_m=62.5e-6, half_m=3e-3):
     return X[:, :2]
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("ring_width_m", [31.25e-6, 62.5e-6, 100e-6])
 def test_the_rings_carry_exactly_the_wall_force(ring_width_m):
     xy = _wall()
@@ -39,6 +40,7 @@ def test_the_rings_carry_exactly_the_wall_force(ring_width_m):
     assert 2 * math.pi * trapezoid(profile * r, r) == pytest.approx(f.sum(), rel=1e-6)
 
 
+@pytest.mark.serial
 def test_a_uniform_pressure_is_read_back_away_from_the_axis():
     s, p0 = 62.5e-6, 1.0e3
     xy = _wall(s)
@@ -55,6 +57,7 @@ def test_a_uniform_pressure_is_read_back_away_from_the_axis():
     assert np.sum(p * rings.area_m2) == pytest.approx(f.sum(), rel=1e-12)
 
 
+@pytest.mark.serial
 def test_the_window_average_keeps_each_ring_impulse():
     xy = _wall(125e-6, 1e-3)
     rings = RingProjection(xy, 125e-6)
@@ -82,6 +85,7 @@ def _table(tmp_path, droplet=DROPLET):
     return write_rigid_wall_table(tmp_path / "rw.h5", t, r, p, droplet, {"dx_m": 62.5e-6}), t, r, p
 
 
+@pytest.mark.serial
 def test_the_table_reads_back_for_its_own_droplet(tmp_path):
     path, t, r, p = _table(tmp_path)
     load = rigid_wall_load(path, DROPLET)
@@ -90,6 +94,7 @@ def test_the_table_reads_back_for_its_own_droplet(tmp_path):
     np.testing.assert_allclose(load.p_Pa, p, rtol=1e-14, atol=1e-12)
 
 
+@pytest.mark.serial
 def test_the_table_scales_to_a_droplet_of_the_same_reynolds_number(tmp_path):
     path, t, r, p = _table(tmp_path)
     # twice the radius at half the speed: same Re, time scale R0/U0 4x, pressure scale 1/4,
@@ -103,6 +108,7 @@ def test_the_table_scales_to_a_droplet_of_the_same_reynolds_number(tmp_path):
     np.testing.assert_allclose(b.pressure_Pa(rb, 4.0 * 1e-3), 0.25 * a.pressure_Pa(ra, 1e-3))
 
 
+@pytest.mark.serial
 def test_a_droplet_of_another_reynolds_number_is_refused(tmp_path):
     path, *_ = _table(tmp_path)
     other = SimpleNamespace(**{**vars(DROPLET), "speed_m_s": 3.0})
@@ -114,6 +120,7 @@ class _Stop(Exception):
     pass
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     "overrides",
     [
@@ -184,6 +191,7 @@ def _table_force(d):
     return d["p_Pa"] @ area
 
 
+@pytest.mark.serial
 def test_the_table_carries_the_wall_force_history(coarse_table):
     from ancm_fenicsx.io.results import moving_average, trapezoid
 
@@ -204,6 +212,7 @@ def test_the_table_carries_the_wall_force_history(coarse_table):
     assert moving_average(t, f_table, 1e-4).max() == pytest.approx(peak, rel=0.03)
 
 
+@pytest.mark.serial
 def test_rings_beyond_the_wetted_radius_are_zero(coarse_table):
     d = coarse_table
     R0, U0 = d["attrs"]["radius_m"], d["attrs"]["speed_m_s"]
@@ -249,6 +258,7 @@ def test_ancm_rw_applies_the_table_to_the_substrate(coarse_table, shared_tmp, co
     assert summary["energy_balance_error"] < 1e-10
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     "overrides, match",
     [
@@ -278,6 +288,7 @@ SHIPPED = [
 ]
 
 
+@pytest.mark.serial
 def test_the_case_files_name_the_packed_r0_24_table():
     from ancm_fenicsx.config import load_case
     from tests.conftest import REPO
@@ -290,6 +301,7 @@ def test_the_case_files_name_the_packed_r0_24_table():
     assert transfer.load.rigid_wall_table == str(REPO / SHIPPED[3][0])
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("path, r0_over_dx, distribution, case_file", SHIPPED)
 def test_a_shipped_table_is_its_cases_droplet_and_carries_its_wall_force(
     path, r0_over_dx, distribution, case_file

@@ -42,6 +42,7 @@ def disk_model():
     del MODELS["disk"]
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("name", list(MODELS))
 def test_every_registered_loading_is_a_loading(name):
     factory = MODELS[name].loading_factory  # a "module:name" path, imported on first use
@@ -49,6 +50,7 @@ def test_every_registered_loading_is_a_loading(name):
     assert isinstance(object.__new__(factory), Loading)
 
 
+@pytest.mark.serial
 def test_a_name_is_registered_once():
     with pytest.raises(ValueError, match="registered already"):
         register(Model("ancm", FaceLoad, "again"))

@@ -12,6 +12,9 @@ from sph.contact import (
 )
 from sph.parameters import ContactLaw
 
+# serial: no MPI in it; on 2 ranks every rank would run the same thing
+pytestmark = pytest.mark.serial
+
 LAW = ContactLaw(distance_m=1e-4, stiffness_N_m=250.0, damping_N_s_m=1e-3)
 
 

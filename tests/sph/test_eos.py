@@ -11,6 +11,9 @@ from sph.eos import (
     tait_pressure_array,
 )
 
+# serial: no MPI in it; on 2 ranks every rank would run the same thing
+pytestmark = pytest.mark.serial
+
 
 @pytest.mark.parametrize("c0", [20.0, 40.0, 1480.0])
 @pytest.mark.parametrize("p", [-2.0e4, 0.0, 1.0, 3.26e3, 6.5e4, 1.0e6])

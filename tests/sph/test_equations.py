@@ -24,6 +24,9 @@ from sph.nnps import (
     neighbour_lists,
 )
 
+# serial: no MPI in it; on 2 ranks every rank would run the same thing
+pytestmark = pytest.mark.serial
+
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_cell_list_matches_brute_force(seed):

@@ -14,6 +14,9 @@ from sph.impact import (
     wagner_force_N,
 )
 
+# serial: no MPI in it; on 2 ranks every rank would run the same thing
+pytestmark = pytest.mark.serial
+
 RHO = 815.546
 U0 = 2.0
 R0 = 1.5e-3

@@ -15,6 +15,9 @@ from sph.kernel import (
     wendland_c2_gradient_factor_hoisted,
 )
 
+# serial: no MPI in it; on 2 ranks every rank would run the same thing
+pytestmark = pytest.mark.serial
+
 
 @pytest.mark.parametrize("h", [1.0, 1.3e-4])
 def test_kernel_radial_integral_is_one(h):

@@ -7,6 +7,9 @@ import pytest
 
 from sph.nnps import VerletLists, brute_force_neighbours
 
+# serial: no MPI in it; on 2 ranks every rank would run the same thing
+pytestmark = pytest.mark.serial
+
 R_INT, SKIN = 1.0, 0.3  # interaction radius (2h) and skin, in units of the spacing
 
 

@@ -12,6 +12,9 @@ from sph.droplet import make_droplet, make_packed_droplet
 from sph.kernel import wendland_c2_array
 from sph.packing import fibonacci_shells, packed_offsets
 
+# serial: no MPI in it; on 2 ranks every rank would run the same thing
+pytestmark = pytest.mark.serial
+
 R0, U0, RHO, NU = 1.5e-3, 2.0, 815.546, 1e-6
 
 

@@ -6,6 +6,9 @@ import pytest
 
 from sph import DropletSolver, SPHParameters, make_block, make_droplet
 
+# serial: no MPI in it; on 2 ranks every rank would run the same thing
+pytestmark = pytest.mark.serial
+
 RHO = 815.546
 R0 = 1.5e-3
 U0 = 2.0

@@ -14,6 +14,9 @@ from ancm_fenicsx.study.convergence import (
     reference_value,
 )
 
+# serial: no MPI in it; on 2 ranks every rank would run the same thing
+pytestmark = pytest.mark.serial
+
 
 def test_celik_et_al_2008_table_1_is_reproduced():
     # J. Fluids Eng. 130 (2008) 078001, Table 1, phi = reattachment length: N = 18000, 8000,

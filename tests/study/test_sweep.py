@@ -60,6 +60,7 @@ FIGURES = [
 
 
 # ------------------------------------------------------------------ the critical-E finder
+@pytest.mark.serial
 @pytest.mark.parametrize("E_crit", [6000.0, 10000.0, 31000.0])
 @pytest.mark.parametrize("slope", [2e-6, -5e-6])
 def test_critical_modulus_recovers_a_known_crossing(E_crit, slope):
@@ -73,6 +74,7 @@ def test_critical_modulus_recovers_a_known_crossing(E_crit, slope):
     assert lo <= E_crit <= hi and len(c.crossings_Pa) == 1
 
 
+@pytest.mark.serial
 def test_critical_modulus_reports_every_crossing_and_takes_the_highest():
     E = [4740.0, 10000.0, 20000.0, 47400.0]
     c = critical_modulus(E, [1.0, -1.0, 1.0, 1.0], [0.0, 0.0, 0.0, 0.0])
@@ -81,6 +83,7 @@ def test_critical_modulus_reports_every_crossing_and_takes_the_highest():
     assert c.E_crit_Pa == pytest.approx(math.sqrt(10000.0 * 20000.0))  # midpoint in log E
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("offset", [1e-6, -1e-6])
 def test_critical_modulus_refuses_inputs_without_a_crossing(offset):
     E = [47400.0, 20000.0, 4740.0]
@@ -89,6 +92,7 @@ def test_critical_modulus_refuses_inputs_without_a_crossing(offset):
         critical_modulus(E, [s + offset for s in sph], sph)
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     "E, a, s",
     [([1e4], [1.0], [0.0]), ([1e4, 1e4], [1.0, -1.0], [0, 0]), ([1e4, 2e4], [math.nan, 1], [0, 0])],
@@ -99,6 +103,7 @@ def test_critical_modulus_rejects_bad_samples(E, a, s):
 
 
 # ------------------------------------------------------------------ the 10 % error limit
+@pytest.mark.serial
 @pytest.mark.parametrize("E_lim", [5000.0, 11000.0, 30000.0])
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_error_limit_recovers_a_known_modulus(E_lim, sign):
@@ -112,6 +117,7 @@ def test_error_limit_recovers_a_known_modulus(E_lim, sign):
     assert el.within_again_Pa == ()
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     "errors, status",
     [
@@ -124,6 +130,7 @@ def test_error_limit_says_when_there_is_no_crossing(errors, status):
     assert el.status == status and el.E_limit_Pa is None and "no crossing" in str(el)
 
 
+@pytest.mark.serial
 def test_an_error_beyond_only_at_the_stiff_end_is_not_called_beyond_everywhere():
     # an elevation of 0.7 um at 1 MPa, 21 % off there, within 10 % on the soft substrates
     el = error_limit([1e6, 2e5, 47400.0, 20000.0], [0.21, 0.22, 0.099, 0.004])
@@ -132,6 +139,7 @@ def test_an_error_beyond_only_at_the_stiff_end_is_not_called_beyond_everywhere()
     assert "within it at 47,400, 20,000 Pa" in str(el) and "every" not in str(el)
 
 
+@pytest.mark.serial
 def test_error_limit_is_the_first_exceedance_from_the_stiff_side():
     # beyond 10 % at 20 kPa, back within at 4,740 Pa: the limit is the first exceedance
     el = error_limit([4740.0, 20000.0, 47400.0], [0.05, 0.30, 0.02])
@@ -139,6 +147,7 @@ def test_error_limit_is_the_first_exceedance_from_the_stiff_side():
     assert "within again" in str(el)
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     "E, e, tol", [([1e4], [0.1], 0.1), ([1e4, 1e4], [0.0, 0.2], 0.1), ([1e4, 2e4], [0, 0], 0.0)]
 )
@@ -147,6 +156,7 @@ def test_error_limit_rejects_bad_samples(E, e, tol):
         error_limit(E, e, tol=tol)
 
 
+@pytest.mark.serial
 def test_an_undefined_error_is_said_and_the_other_metrics_still_get_their_limit():
     # a short run in which SPH shows no elevation at 200 kPa: (a - 0) / 0 is undefined there
     E = [2e5, 47400.0, 4740.0]
@@ -155,6 +165,7 @@ def test_an_undefined_error_is_said_and_the_other_metrics_still_get_their_limit(
     assert found["peak"].status == "crossing" and found["peak"].bracket_Pa == (4740.0, 47400.0)
 
 
+@pytest.mark.serial
 def test_elastic_numbers_of_case3():
     # rho U0^2 = 815.546 * 4 = 3262.184 Pa; E = 12,000 Pa, mu = E / (2 (1 + nu)) = 4002.67 Pa
     n = elastic_numbers(12000.0, 815.546, 2.0, 0.499)
@@ -163,6 +174,7 @@ def test_elastic_numbers_of_case3():
 
 
 # ------------------------------------------------------------------ the transfer check
+@pytest.mark.serial
 def test_the_transfer_modulus_carries_the_elastic_number():
     # case 3's Pi = 3262.184 / 12000 on the U0 = 3 m/s droplet (rho U0^2 = 7339.914 Pa): the
     # modulus is 12,000 x (3/2)^2 = 27,000 Pa, and elastic_numbers gives Pi back
@@ -174,6 +186,7 @@ def test_the_transfer_modulus_carries_the_elastic_number():
         modulus_at_elastic_number(0.0, 815.546, 3.0)
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_an_error_curve_is_read_at_another_elastic_number(sign):
     # |error| linear in log Pi is read exactly between samples, NaN outside them
@@ -185,6 +198,7 @@ def test_an_error_curve_is_read_at_another_elastic_number(sign):
     assert math.isnan(error_at_elastic_number(pi, err, 1e-3))  # stiffer than every sample
 
 
+@pytest.mark.serial
 def test_the_transfer_moduli_come_from_the_stiffest_limit(tmp_path, capsys):
     # benchmarks/transfer_check.py moduli: the variant's limit is its stiffest metric limit
     import importlib.util
@@ -215,6 +229,7 @@ def test_the_transfer_moduli_come_from_the_stiffest_limit(tmp_path, capsys):
     assert tc.main(["moduli", str(path)]) == 2  # no metric crosses: nothing to transfer
 
 
+@pytest.mark.serial
 def test_refinement_bisects_the_elevation_crossing_in_log_e_whatever_the_other_models():
     from types import SimpleNamespace
 
@@ -238,6 +253,7 @@ def test_refinement_bisects_the_elevation_crossing_in_log_e_whatever_the_other_m
     assert _refinement(results) == pytest.approx(math.sqrt(20000.0 * 10000.0))
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("period_s", [5e-6, 10e-6])
 def test_the_averaged_l2_error_keeps_the_slow_difference_and_drops_the_fast_one(period_s):
     # u_ref = B sin(pi t / T) over one slow hump; u adds a slow 5 % excess and a fast ripple of
@@ -261,6 +277,7 @@ def test_the_averaged_l2_error_keeps_the_slow_difference_and_drops_the_fast_one(
     assert err["l2_error_r1_averaged"] == pytest.approx(0.05, abs=0.003)
 
 
+@pytest.mark.serial
 def test_probe_metrics_of_a_closed_form_history():
     # u = -A sin(pi t / T1) for t < T1 (elevation), then +B sin(pi (t - T1) / T2) (depression)
     t = np.linspace(0.0, 3e-3, 30001)
@@ -295,6 +312,7 @@ def test_plan_names_validates_and_refuses_bad_input():
         plan(CASE1, models=["sph"], overrides={"run.quarter": True})
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     "key, value, case1_dx, case5_dx",
     [
@@ -317,6 +335,7 @@ def test_plan_applies_per_case_overrides_to_that_case_only(key, value, case1_dx,
     assert follower == {"case1": True, "case5": False}
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("key", ["case9:sph.dx_m", ":sph.dx_m"])
 def test_plan_refuses_overrides_for_a_case_it_does_not_have(key):
     with pytest.raises(CaseError, match="case"):
@@ -324,6 +343,7 @@ def test_plan_refuses_overrides_for_a_case_it_does_not_have(key):
 
 
 # ------------------------------------------------------------------ the study, end to end
+@pytest.mark.serial
 def test_the_paper_study_file_plans_its_twenty_eight_runs():
     # cases 1-5 and case 1's droplet on two stiff substrates (1 MPa, 200 kPa), four models each
     specs = Study.from_file(REPO / "cases/study.toml").plan()
@@ -344,6 +364,7 @@ def test_the_paper_study_file_plans_its_twenty_eight_runs():
     assert by["case4-ancm-ga"].geometry_aware.follower
 
 
+@pytest.mark.serial
 def test_the_transfer_study_runs_the_second_droplet_at_one_elastic_number_and_twice_it():
     # ANCM-RW and SPH on the U0 = 3 m/s droplet with the study's step rule and probes; the two
     # moduli at rho U0^2 / E = 0.3188 (the study's peak-force limit) and 2 x 0.3188
@@ -359,6 +380,7 @@ def test_the_transfer_study_runs_the_second_droplet_at_one_elastic_number_and_tw
     assert lo == pytest.approx(0.3188, rel=1e-4) and hi == pytest.approx(2 * lo, rel=1e-5)
 
 
+@pytest.mark.serial
 def test_a_case_of_its_own_axes_and_an_unknown_one():
     c5 = str(REPO / "cases/case5.toml")
     study = Study(cases=(CASE1, c5), models=("ancm",), vary={"nu": (0.45, 0.49)})
@@ -523,6 +545,7 @@ def test_changed_parameters_are_recomputed(shared_tmp, comm, runs_started, key, 
         assert r.history["attrs"][key] == value
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     "model, reads, ignores",
     [("ancm", (), ("sph", "geometry_aware")), ("sph", ("sph",), ("geometry_aware",))],

@@ -178,6 +178,7 @@ def _peak_time(t, y) -> float:
     return float(t[i] + 0.5 * (t[1] - t[0]) * (a - c) / (a - 2 * b + c))
 
 
+@pytest.mark.serial
 def test_rayleigh_values():
     # the classical values (e.g. Achenbach, Wave propagation in elastic solids, Fig. 5.2)
     assert rayleigh_speed_ratio(0.25) == pytest.approx(0.9194, abs=1e-4)

@@ -51,6 +51,7 @@ def test_paper_mesh_sizes_layers_and_tags(comm):
         assert comm.allreduce(got, MPI.SUM) == pytest.approx(area, rel=1e-12), name
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("start_m", [3.5e-3, 5.0e-3, 6.9e-3])
 @pytest.mark.parametrize("ratio, h_max_m", [(1.2, 0.0), (1.1, 0.0), (1.3, 0.5e-3)])
 def test_graded_lines(start_m, ratio, h_max_m):
@@ -69,6 +70,7 @@ def test_graded_lines(start_m, ratio, h_max_m):
     assert w.size <= round(half / h)  # never finer than the uniform mesh
 
 
+@pytest.mark.serial
 def test_graded_lines_without_grading_are_uniform():
     x = graded_lines(7.5e-3, 125e-6)
     np.testing.assert_allclose(np.diff(x), 125e-6, rtol=1e-12)
@@ -103,6 +105,7 @@ def test_graded_mesh_is_boxes_and_the_structured_operator_holds(comm, quarter):
     assert s.n_types > info.nz  # one matrix per (width, depth, height), not per layer
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     "setting, message",
     [

@@ -56,6 +56,7 @@ def test_structured_equals_assembled(comm, quarter, volumetric):
     assert comm.allreduce(ok, MPI.LAND)
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("volumetric", ["reduced", "full"])
 def test_element_matrix_energy_of_a_uniform_strain(volumetric):
     # for u = G x (G constant), both Gauss rules are exact: u^T K_e u = V (2 mu |dev eps|^2 +
