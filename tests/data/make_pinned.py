@@ -1,14 +1,23 @@
-"""Writes ``pinned_histories.h5``: short runs of every model, recorded with the code of commit
-64addc3 (before the one-runner refactor), which ``tests/test_pinned.py`` compares every later
-version against. Kept to document how the file was made; run it only with that commit's code:
+"""Writes the pinned histories of ``pinned_histories.h5``, which ``tests/e2e/test_pinned.py``
+compares every later version of the code against.
 
-    git worktree add /tmp/before 64addc3
-    PYTHONPATH=/tmp/before .venv/bin/python tests/data/make_pinned.py OUT.h5          # serial
-    PYTHONPATH=/tmp/before mpirun -n 2 .venv/bin/python tests/data/make_pinned.py OUT.h5
+Run from the repository's root, once in serial and once on 2 ranks (each run adds the groups
+``LABEL/npN`` of the labels it is given, N ranks, and refuses to overwrite one)::
 
-Each run writes the group ``MODEL/npN`` (N ranks) of OUT.h5 with its history series.
+    PYTHONPATH=. .venv/bin/python tests/data/make_pinned.py \
+        tests/data/pinned_histories.h5 sph-packed
+    PYTHONPATH=. mpirun -n 2 .venv/bin/python tests/data/make_pinned.py \\
+        tests/data/pinned_histories.h5 sph-packed
+
+The groups ``ancm``, ``ancm-ga`` and ``sph`` (the lattice droplet with aligned sub-steps) were
+recorded with the code of commit 64addc3, before the one-runner refactor; ``sph-packed`` (the
+production droplet: packed, straddling sub-steps) with the code of the layout refactor
+(700ae63). Each group's attributes say which code made it.
 """
 
+from __future__ import annotations
+
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -16,34 +25,42 @@ from pathlib import Path
 import h5py
 from mpi4py import MPI
 
-from ancm_fenicsx.config import load_case
-
 REPO = Path(__file__).resolve().parents[2]
-# the runs of tests/test_pinned.py: a small block, a coarse face, 1e-4 s (ANCM) or 2e-4 s (SPH)
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+#: the FE block of the ANCM runs: a small block, a coarse face, 1e-4 s
+_ANCM = [
+    "substrate.length_m=6e-3",
+    "substrate.width_m=6e-3",
+    "substrate.height_m=1.5e-3",
+    "substrate.h_top_m=375e-6",
+    "substrate.h_bottom_m=375e-6",
+    "run.output_times_s=[2e-5]",
+    "run.end_time_s=1e-4",
+]
+#: the coupled droplet's block: R0/8, a 3 mm deep substrate, 2e-4 s (the first contact)
+_SPH = [
+    "sph.dx_m=1.875e-4",
+    "substrate.length_m=8e-3",
+    "substrate.width_m=8e-3",
+    "substrate.height_m=3e-3",
+    "substrate.h_top_m=250e-6",
+    "substrate.h_bottom_m=300e-6",
+    "run.output_times_s=[1e-4]",
+    "run.end_time_s=2e-4",
+]
+#: label -> case-1 overrides of the pinned run
 PINNED = {
-    "ancm": [
-        "substrate.length_m=6e-3",
-        "substrate.width_m=6e-3",
-        "substrate.height_m=1.5e-3",
-        "substrate.h_top_m=375e-6",
-        "substrate.h_bottom_m=375e-6",
-        "run.output_times_s=[2e-5]",
-        "run.end_time_s=1e-4",
-    ],
-    "sph": [
-        "sph.dx_m=1.875e-4",
-        "sph.distribution=lattice",  # recorded with the lattice, the default of its day
-        "sph.substepping=aligned",  # and with the sub-steps ending on the FE step, as then
-        "substrate.length_m=8e-3",
-        "substrate.width_m=8e-3",
-        "substrate.height_m=3e-3",
-        "substrate.h_top_m=250e-6",
-        "substrate.h_bottom_m=300e-6",
-        "run.output_times_s=[1e-4]",
-        "run.end_time_s=2e-4",
-    ],
+    "ancm": _ANCM,
+    "ancm-ga": _ANCM,
+    # recorded with the lattice and the sub-steps ending on the FE step, the defaults of 64addc3
+    "sph": [*_SPH[:1], "sph.distribution=lattice", "sph.substepping=aligned", *_SPH[1:]],
+    # the production path: the packed droplet and straddling sub-steps (the case files' own)
+    "sph-packed": [*_SPH[:1], "sph.distribution=packed", "sph.substepping=straddling", *_SPH[1:]],
 }
-PINNED["ancm-ga"] = PINNED["ancm"]
+#: label -> the model it runs
+MODEL_OF = {"sph-packed": "sph"}
 SERIES = (
     "time",
     "force/applied",
@@ -55,30 +72,62 @@ SERIES = (
     "energy/boundary_absorbed",
     "energy/viscous",
 )
-EXTRA = {"ancm": (), "ancm-ga": ("load/impulse",), "sph": ("droplet/momentum_z",)}
+EXTRA = {
+    "ancm": (),
+    "ancm-ga": ("load/impulse",),
+    "sph": ("droplet/momentum_z",),
+    "sph-packed": ("droplet/momentum_z",),
+}
 
 
-def main(path: str) -> None:
-    from ancm_fenicsx.ancm import run_ancm
+def model_of(label: str) -> str:
+    """The model a pinned label runs."""
+    return MODEL_OF.get(label, label)
 
-    from ancm_fenicsx.models.geometry_aware import run_ancm_ga
-    from ancm_fenicsx.models.sph_droplet import run_sph
+
+def _code() -> str:
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(REPO), "describe", "--always", "--dirty"],
+            capture_output=True, text=True, check=True,
+        )  # fmt: skip
+        return out.stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def main(path: str, labels: list[str]) -> None:
+    """Run each label's case on ``MPI.COMM_WORLD`` and add its ``LABEL/npN`` group to ``path``."""
+    from ancm_fenicsx.config import load_case
+    from ancm_fenicsx.runner import run
 
     comm = MPI.COMM_WORLD
-    runners = {"ancm": run_ancm, "ancm-ga": run_ancm_ga, "sph": run_sph}
+    unknown = sorted(set(labels) - set(PINNED))
+    if unknown:
+        raise SystemExit(f"unknown labels {unknown}; known: {sorted(PINNED)}")
     tmp = Path(comm.bcast(tempfile.mkdtemp() if comm.rank == 0 else None, root=0))
-    for model, overrides in PINNED.items():
-        case = load_case(REPO / "cases/case1.toml", overrides)
-        runners[model](case, tmp / model, comm, verbose=False)
+    for label in labels:
+        group = f"{label}/np{comm.size}"
+        exists = None
+        if comm.rank == 0 and Path(path).exists():
+            with h5py.File(path, "r") as f:
+                exists = group in f
+        if comm.bcast(exists, root=0):
+            raise SystemExit(f"{path} already holds {group}: delete it first to re-record it")
+        case = load_case(REPO / "cases/case1.toml", PINNED[label])
+        run(case, model_of(label), tmp / label, comm, verbose=False)
         if comm.rank == 0:
-            with h5py.File(tmp / model / "history.h5", "r") as f, h5py.File(path, "a") as g:
-                grp = g.require_group(f"{model}/np{comm.size}")
-                for name in SERIES + EXTRA[model]:
+            with h5py.File(tmp / label / "history.h5", "r") as f, h5py.File(path, "a") as g:
+                grp = g.require_group(group)
+                for name in SERIES + EXTRA[label]:
                     grp[name] = f[name][()]
-                grp.attrs["overrides"] = overrides
+                grp.attrs["overrides"] = PINNED[label]
                 grp.attrs["dolfinx_version"] = f.attrs["dolfinx_version"]
-                grp.attrs["code"] = "64addc3 (before the one-runner refactor)"
+                grp.attrs["code"] = _code()
+            print(f"wrote {group}")
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    if len(sys.argv) < 3:
+        raise SystemExit(__doc__)
+    main(sys.argv[1], sys.argv[2:])
