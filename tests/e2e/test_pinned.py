@@ -5,11 +5,11 @@
 first three made with the code of commit 64addc3, before the one-runner refactor (the SPH
 droplet then was the lattice with aligned sub-steps), and ``sph-packed``, the production
 droplet (packed, straddling sub-steps), with the code of the layout refactor. Refactors move
-code, they do not change arithmetic, so the histories agree to round-off: the
-serial and 2-rank records of the same run differ by at most 3e-14 of their largest value
-(1.6e-14 for ``sph-packed``; a different summation order in K u and in the reductions), so 1e-12 of the largest value
-(1e-10 for the SPH droplet, whose contact search is ordered by particle position) is a
-bound that only a change of the numerics can break.
+code, they do not change arithmetic, so the histories agree to round-off: the serial and
+2-rank records of the same run differ by at most 3e-14 of their largest value (1.6e-14 for
+``sph-packed``; a different summation order in K u and in the reductions), so 1e-12 of the
+largest value (1e-10 for the SPH droplet, whose contact search is ordered by particle
+position) is a bound that only a change of the numerics can break.
 """
 
 from __future__ import annotations
