@@ -85,7 +85,8 @@ def pytest_collection_modifyitems(config, items):
 
 def describe_figure(fig) -> list[dict]:
     """What a matplotlib figure shows, per axes (insets after their parent): title, axis labels,
-    the lines and their labels, the legend's entries, the meshes and images."""
+    the lines and their labels, the legend's entries, the meshes and images, each line's data
+    by label."""
     axes = []
     for ax in [a for parent in fig.axes for a in (parent, *parent.child_axes)]:
         labels = [ln.get_label() for ln in ax.lines if not ln.get_label().startswith("_")]
@@ -99,6 +100,7 @@ def describe_figure(fig) -> list[dict]:
                 "labels": labels,
                 "legend": [t.get_text() for t in legend.get_texts()] if legend else [],
                 "n_meshes": len(ax.collections) + len(ax.images),
+                "data": {ln.get_label(): (ln.get_xdata(), ln.get_ydata()) for ln in ax.lines},
             }
         )
     return axes
