@@ -111,3 +111,77 @@ def test_skipped_metrics_do_not_select():
     t = _table(f=[1.0 + 0.04 * (dx / DX[0]) ** 2 for dx in DX], time=[1.0, 0.5, 2.0])
     choice = coarsest_converged({"run": t}, 0.05, skip=("time",))
     assert choice["every_metric_converged"] and choice["dx_m"] == pytest.approx(DX[0])
+
+
+# ------------------------------------------------------------------ cases the mutants showed
+def test_an_exact_sequence_has_no_error_and_the_estimate_is_frozen():
+    import dataclasses
+
+    r = grid_convergence([1, 2, 4], [3.0, 3.0, 3.5])
+    assert r.kind == "exact" and r.relative_error == (0.0, 0.0, 0.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        r.order = 2.0
+
+
+@pytest.mark.parametrize("h, f", [((1, 2, 2), (1.0, 2.0, 3.0)), ((1, 2, 4), (1.0, 2.0))])
+def test_equal_grids_and_missing_values_are_refused(h, f):
+    with pytest.raises(ValueError):
+        grid_convergence(h, f)
+
+
+def test_two_coarse_grids_that_agree_are_not_a_monotonic_sequence():
+    # e32 = 0 with e21 != 0: no order can be fitted
+    r = grid_convergence([1, 2, 4], [1.0, 1.1, 1.1])
+    assert r.kind == "oscillatory" and math.isnan(r.extrapolated)
+
+
+def test_the_half_range_is_of_the_three_finest_over_the_finest():
+    # finest first 2.0, 2.3, 1.8 (then a far coarser 9.0): half range (2.3 - 1.8) / 2 / 2.0
+    sizes = [DX[2], DX[1], DX[0], 2 * DX[0]]
+    t = convergence_table(sizes, [{"f": v} for v in (2.0, 2.3, 1.8, 9.0)], "dx_m")["f"]
+    assert t["kind"] == "oscillatory"
+    ref, why = reference_value(t, 0.2)
+    assert ref == 2.0 and why == "finest (oscillatory, half range 12.5%)"
+    ref, why = reference_value(t, 0.12)
+    assert ref is None and why == "oscillatory, half range 12.5% of the finest"
+
+
+def test_the_errors_are_relative_to_the_reference_and_stop_at_the_first_failure():
+    # oscillatory, reference the finest 2.5 (half range 3.5 %): errors 0, 7 %, 3 % (finest
+    # first): the middle spacing fails, so the coarsest does not count although within 5 %
+    t = _table(f=[2.5 * 1.03, 2.5 * 1.07, 2.5])  # coarsest first
+    choice = coarsest_converged({"run": t}, 0.05)
+    errors = choice["per_metric"]["run:f"]["errors"]
+    assert errors == pytest.approx([0.0, 0.07, 0.03], abs=1e-12)
+    assert choice["dx_m"] == pytest.approx(DX[2])
+
+
+def test_a_metric_off_at_the_finest_spacing_is_unconverged_with_its_error():
+    # f = 2 (1 + C dx^2), 30 % off at R0/16: 7.5 % at R0/32, beyond 5 % everywhere
+    C = 0.3 / DX[0] ** 2
+    t = _table(f=[2.0 * (1.0 + C * dx**2) for dx in DX])
+    choice = coarsest_converged({"run": t}, 0.05)
+    assert choice["dx_m"] is None and not choice["every_metric_converged"]
+    assert choice["unconverged"] == {"run:f": "Richardson (p = 2.00): the finest is 7.5% off"}
+
+
+def test_a_skipped_metric_first_still_lets_the_others_select():
+    t = _table(time=[1.0, 0.5, 2.0], f=[1.0 + 0.04 * (dx / DX[0]) ** 2 for dx in DX])
+    choice = coarsest_converged({"run": t}, 0.05, skip=("time",))
+    assert choice["dx_m"] == pytest.approx(DX[0]) and set(choice["per_metric"]) == {"run:f"}
+
+
+def test_an_unconverged_metric_first_does_not_hide_the_others():
+    t = _table(elevation=[48.0, 38.2, 30.4], peak=[0.02122, 0.02165, 0.02172])
+    choice = coarsest_converged({"case3": t}, 0.05)
+    assert "asymptotic" in choice["unconverged"]["case3:elevation"]
+    assert set(choice["per_metric"]) == {"case3:peak"}
+
+
+def test_a_metric_that_changes_sign_is_judged_by_the_finest_value():
+    # finest first 0.1, -0.2, -0.5: monotonic, extrapolated of the finest's sign (positive):
+    # a Richardson reference although the coarser solutions are negative
+    t = convergence_table(DX, [{"f": v} for v in (-0.5, -0.2, 0.1)], "dx_m")["f"]
+    assert t["kind"] == "monotonic" and t["extrapolated"] > 0
+    ref, why = reference_value(t, 0.05)
+    assert ref == t["extrapolated"] and why.startswith("Richardson")

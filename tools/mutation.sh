@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# Mutation testing of the physics cores with mutmut 2 (not part of CI; docs/testing.md has the
+# scores). Usage, from anywhere:
+#
+#   bash tools/mutation.sh [MODULE ...]      # MODULE: eos kernel convergence limit analytical
+#
+# mutmut lives in a throwaway venv ($MUTVENV, default /tmp/mutvenv, made with
+# --system-site-packages so that dolfinx, numba, scipy and pytest come from Debian); it is not
+# part of the project's install. Each module is mutated in its own copy of the repository
+# ($MUTWORK/MODULE, default /tmp/mutwork), never in the work tree, under nice -n 15 with one
+# numba thread. MUTREV=<commit> mutates and tests that commit's files. Per module it writes MODULE.results (mutmut's summary) and MODULE.survivors
+# (the diff of every surviving mutant) to $MUTWORK.
+set -euo pipefail
+REPO=$(cd "$(dirname "$0")/.." && pwd)
+VENV=${MUTVENV:-/tmp/mutvenv}
+WORK=${MUTWORK:-/tmp/mutwork}
+if [ ! -x "$VENV/bin/mutmut" ]; then
+  /usr/bin/python3 -m venv --system-site-packages "$VENV"
+  "$VENV/bin/pip" install -q "mutmut<3"
+fi
+declare -A SOURCE=(
+  [eos]=sph/eos.py
+  [kernel]=sph/kernel.py
+  [convergence]=ancm_fenicsx/study/convergence.py
+  [limit]=ancm_fenicsx/study/limit.py
+  [analytical]=ancm_fenicsx/loads/analytical.py
+)
+# the fast test subset that exercises each module (a few seconds a run)
+declare -A TESTS=(
+  [eos]="tests/sph/test_eos.py tests/sph/test_references.py -k tait"
+  [kernel]="tests/sph/test_kernel.py"
+  [convergence]="tests/study/test_convergence.py"
+  [limit]="tests/study/test_sweep.py -m serial"
+  [analytical]="tests/loads/test_analytical.py"
+)
+modules=("$@")
+[ ${#modules[@]} -gt 0 ] || modules=(eos kernel convergence limit analytical)
+mkdir -p "$WORK"
+export NUMBA_NUM_THREADS=1 PYTHONDONTWRITEBYTECODE=1
+for m in "${modules[@]}"; do
+  src=${SOURCE[$m]:?unknown module $m}
+  copy="$WORK/$m"
+  rm -rf "$copy"
+  mkdir -p "$copy"
+  # the committed files of $MUTREV (default HEAD): MUTREV=<commit> scores an older suite
+  git -C "$REPO" archive "${MUTREV:-HEAD}" | tar -x -C "$copy"
+  tests=""
+  for t in ${TESTS[$m]}; do  # test files the revision does not have are left out
+    case $t in tests/*.py) [ -f "$copy/$t" ] || continue ;; esac
+    tests="$tests $t"
+  done
+  runner="$VENV/bin/python -m pytest -x -q -p no:cacheprovider$tests"
+  echo "== $m: $src ($runner)"
+  start=$(date +%s)
+  (cd "$copy" && PYTHONPATH="$copy" nice -n 15 "$VENV/bin/mutmut" run \
+     --paths-to-mutate "$src" --tests-dir tests --runner "$runner" --no-progress >/dev/null 2>&1 || true)
+  (cd "$copy" && "$VENV/bin/mutmut" results > "$WORK/$m.results" 2>&1 || true)
+  : > "$WORK/$m.survivors"
+  for id in $(cd "$copy" && "$VENV/bin/mutmut" result-ids survived 2>/dev/null); do
+    (cd "$copy" && "$VENV/bin/mutmut" show "$id" >> "$WORK/$m.survivors" 2>&1)
+  done
+  killed=$(cd "$copy" && "$VENV/bin/mutmut" result-ids killed 2>/dev/null | wc -w)
+  survived=$(cd "$copy" && "$VENV/bin/mutmut" result-ids survived 2>/dev/null | wc -w)
+  timeout=$(cd "$copy" && "$VENV/bin/mutmut" result-ids timeout 2>/dev/null | wc -w)
+  suspicious=$(cd "$copy" && "$VENV/bin/mutmut" result-ids suspicious 2>/dev/null | wc -w)
+  total=$((killed + survived + timeout + suspicious))
+  echo "$m: killed $killed, timeout $timeout, suspicious $suspicious, survived $survived" \
+       "of $total; score $(( total ? 100 * (total - survived) / total : 0 )) %" \
+       "($(( $(date +%s) - start )) s)"
+done
