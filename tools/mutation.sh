@@ -25,13 +25,18 @@ declare -A SOURCE=(
   [limit]=ancm_fenicsx/study/limit.py
   [analytical]=ancm_fenicsx/loads/analytical.py
 )
-# the fast test subset that exercises each module (a few seconds a run)
+# the fast test subset that exercises each module (a few seconds a run): files, then -k
 declare -A TESTS=(
-  [eos]="tests/sph/test_eos.py tests/sph/test_references.py -k tait"
-  [kernel]="tests/sph/test_kernel.py"
+  [eos]="tests/sph/test_eos.py tests/sph/test_references.py"
+  [kernel]="tests/sph/test_kernel.py tests/sph/test_references.py"
   [convergence]="tests/study/test_convergence.py"
-  [limit]="tests/study/test_sweep.py -m serial"
+  [limit]="tests/study/test_sweep.py"
   [analytical]="tests/loads/test_analytical.py"
+)
+declare -A KEYWORDS=(
+  [eos]="tait"
+  [kernel]="kernel or wendland or gradient"
+  [limit]="critical_modulus or error or elastic or transfer or refinement or probe_metrics"
 )
 modules=("$@")
 [ ${#modules[@]} -gt 0 ] || modules=(eos kernel convergence limit analytical)
@@ -50,6 +55,7 @@ for m in "${modules[@]}"; do
     tests="$tests $t"
   done
   runner="$VENV/bin/python -m pytest -x -q -p no:cacheprovider$tests"
+  [ -z "${KEYWORDS[$m]:-}" ] || runner="$runner -k '${KEYWORDS[$m]}'"
   echo "== $m: $src ($runner)"
   start=$(date +%s)
   (cd "$copy" && PYTHONPATH="$copy" nice -n 15 "$VENV/bin/mutmut" run \

@@ -141,3 +141,93 @@ def test_uniform_disk_ramp():
     r = np.array([0.0, 0.999e-3, 1.001e-3])
     np.testing.assert_allclose(load.pressure_Pa(r, 0.5e-3), [50.0, 50.0, 0.0])
     np.testing.assert_allclose(load.pressure_Pa(r, 2e-3), [100.0, 100.0, 0.0])
+
+
+# ------------------------------------------------------------------ cases the mutants showed
+# a droplet whose scales are all different from 1 and whose U0^2 differs from 2 U0
+R0_M, U0_M_S, RHO_KG_M3 = 1.5e-3, 3.0, 815.546
+_C = 3.0 - 16.0 / (3.0 * math.pi**2)  # eq. (3): r_max^2 = c t
+
+
+def _eq2_by_hand(r, t):
+    """Eqs. (2)-(3), dimensionless, written out: zero outside 0 < t and r^2 <= c t."""
+    if t <= 0.0 or r * r > _C * t:
+        return 0.0
+    s = 3.0 * t - r * r
+    return -(2.0 / math.pi**2) * r * r / s + (3.0 / math.pi) / math.sqrt(s)
+
+
+def test_the_pointwise_pressure_is_eq2_in_si_units_with_its_end_time():
+    load = AnalyticalLoad(R0_M, U0_M_S, RHO_KG_M3, end_time_nondim=1.8533)
+    T, P = R0_M / U0_M_S, RHO_KG_M3 * U0_M_S**2
+    assert load.time_scale_s == T and load.pressure_scale_Pa == pytest.approx(P, rel=1e-15)
+    rng = np.random.default_rng(8)
+    t = np.concatenate([rng.uniform(-0.2, 2.2, 400), [0.0, 0.3, 0.9, 1.5]])
+    r = np.concatenate([rng.uniform(0.0, 2.5, 400), [0.0, 0.0, 0.5, 2.0]])
+    on = [_eq2_by_hand(ri, ti) if ti <= 1.8533 else 0.0 for ri, ti in zip(r, t, strict=True)]
+    expected = P * np.array(on)
+    assert sum(e != 0 for e in expected) > 100 and sum(e == 0 for e in expected) > 100
+    out = np.empty_like(r)
+    load.pressure_pointwise_Pa(r * R0_M, t * T, out)  # scratch copies, scaled in place
+    np.testing.assert_allclose(out, expected, rtol=1e-12)
+
+
+def test_the_pressure_at_one_time_is_eq2_in_si_units():
+    load = AnalyticalLoad(R0_M, U0_M_S, RHO_KG_M3)  # no end time: eqs. (2)-(3) for ever
+    assert load.end_time_nondim == math.inf
+    r = np.linspace(0.0, 2.5, 101)
+    for t in (0.05, 0.7, 1.3, 5.0):
+        expected = [RHO_KG_M3 * U0_M_S**2 * _eq2_by_hand(x, t) for x in r]
+        got = load.pressure_Pa(r * R0_M, t * R0_M / U0_M_S)
+        np.testing.assert_allclose(got, expected, rtol=1e-12)
+        assert load.support_radius_m(t * R0_M / U0_M_S) == pytest.approx(
+            math.sqrt(_C * t) * R0_M, rel=1e-14
+        )
+
+
+def test_the_impulse_is_the_integral_of_the_force():
+    load = AnalyticalLoad(R0_M, U0_M_S, RHO_KG_M3, end_time_nondim=1.8533)
+    T = R0_M / U0_M_S
+    for t_s in (-1e-4, 0.3 * T, 0.9 * T, 1.5 * T, 4.0 * T):
+        t_end = min(max(t_s, 0.0), 1.8533 * T)
+        f = lambda t: float(load.force_N(t))  # noqa: E731
+        by_quad = quad(f, 0.0, t_end, epsabs=0, epsrel=1e-12, limit=200)[0] if t_end else 0
+        assert load.impulse_N_s(t_s) == pytest.approx(by_quad, rel=1e-9, abs=1e-18)
+
+
+@pytest.mark.parametrize("theta_deg", [60.0, 80.0])
+def test_eq1_at_an_oblique_angle_is_its_formula(theta_deg):
+    # eq. (1) written out: -(2/pi^2)(cos th - r sin th / sqrt(a^2 - r^2))^2
+    #                      + (2/pi) a a' sin th / sqrt(a^2 - r^2), a = sqrt(3t), a' = 3/(2a)
+    th, t = math.radians(theta_deg), 0.4
+    a, da = math.sqrt(3 * t), 1.5 / math.sqrt(3 * t)
+    r = np.linspace(0.0, 0.95 * a, 40)
+    root = np.sqrt(a * a - r * r)
+    expected = -(2 / math.pi**2) * (math.cos(th) - r * math.sin(th) / root) ** 2
+    expected += (2 / math.pi) * a * da * math.sin(th) / root
+    np.testing.assert_allclose(pressure_eq1(r, t, th), expected, rtol=1e-13)
+
+
+def test_the_uniform_disk_ramps_as_half_a_cosine():
+    p0, ramp = 250.0, 4e-5
+    load = UniformDiskLoad(p0, radius_m=1e-3, ramp_time_s=ramp)
+    for t, amp in ((-1e-6, 0.0), (ramp / 4, p0 * (1 - math.sqrt(0.5)) / 2), (ramp / 2, p0 / 2)):
+        assert load.amplitude_Pa(t) == pytest.approx(amp, rel=1e-14, abs=1e-12)
+    assert load.amplitude_Pa(2 * ramp) == p0
+    np.testing.assert_array_equal(load.pressure_Pa([0.0, 1e-3, 2e-3], ramp), [p0, p0, 0.0])
+    step = UniformDiskLoad(p0)  # the defaults: a step over the whole face
+    assert step.amplitude_Pa(1e-9) == p0 and step.support_radius_m(0.0) == math.inf
+    np.testing.assert_array_equal(step.pressure_Pa([0.0, 1.0], 1e-9), [p0, p0])
+
+
+def test_the_load_of_a_case_is_its_droplet_and_end_time():
+    from ancm_fenicsx.config import load_case
+    from tests.conftest import REPO
+
+    case = load_case(REPO / "cases/case1.toml")
+    load = AnalyticalLoad.from_case(case)
+    d = case.droplet
+    assert (load.radius_m, load.speed_m_s, load.density_kg_m3) == (
+        d.radius_m, d.speed_m_s, d.density_kg_m3,
+    )  # fmt: skip
+    assert load.end_time_nondim == case.load.end_time_nondim

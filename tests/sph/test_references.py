@@ -21,6 +21,7 @@ from sph.eos import (
     tait_pressure_array,
     tait_sound_speed,
 )
+from sph.kernel import wendland_c2, wendland_c2_array, wendland_c2_dwdr
 from sph.nnps import VerletLists, cell_list_neighbours
 
 pytestmark = pytest.mark.serial  # no MPI in it; on 2 ranks every rank would run the same
@@ -51,6 +52,22 @@ def test_tait_is_its_closed_form_over_the_impacts_density_range(c0_m_s):
     np.testing.assert_allclose(scalar, exact, rtol=0, atol=1e-14 * b)
     sound = [tait_sound_speed(float(r), RHO0, c0_m_s) for r in rho]
     np.testing.assert_allclose(sound, c0_m_s * ratio**3, rtol=1e-14)
+
+
+# ------------------------------------------------------------------ the kernel
+@pytest.mark.parametrize("h_m", [1.5e-3 / 24 * 1.3, 1e-4, 2.0])  # the study's h, and others
+def test_the_wendland_kernel_is_its_closed_form_at_every_smoothing_length(h_m):
+    # W = 21 / (16 pi h^3) (1 - q/2)^4 (2q + 1), dW/dr = -21 / (16 pi h^4) 5 q (1 - q/2)^3
+    # (Wendland 1995; Dehnen & Aly 2012, table 1), zero for q >= 2
+    q = np.linspace(0.0, 2.5, 126)
+    norm = 21.0 / (16.0 * math.pi * h_m**3)
+    w = norm * np.where(q < 2, (1 - q / 2) ** 4 * (2 * q + 1), 0.0)
+    dw = -norm / h_m * np.where(q < 2, 5 * q * (1 - q / 2) ** 3, 0.0)
+    r = q * h_m
+    np.testing.assert_allclose([wendland_c2(float(x), h_m) for x in r], w, rtol=1e-13)
+    np.testing.assert_allclose(wendland_c2_array(r, h_m), w, rtol=1e-13)
+    got = [wendland_c2_dwdr(float(x), h_m) for x in r]
+    np.testing.assert_allclose(got, dw, rtol=1e-12, atol=1e-14 * norm / h_m)
 
 
 # ------------------------------------------------------------------ the integrator
