@@ -8,7 +8,9 @@
 # --system-site-packages so that dolfinx, numba, scipy and pytest come from Debian); it is not
 # part of the project's install. Each module is mutated in its own copy of the repository
 # ($MUTWORK/MODULE, default /tmp/mutwork), never in the work tree, under nice -n 15 with one
-# numba thread. MUTREV=<commit> mutates and tests that commit's files. Per module it writes MODULE.results (mutmut's summary) and MODULE.survivors
+# numba thread. MUTREV=<commit> mutates and tests that commit's files. MUTSURVIVORS=1 keeps an
+# earlier run's copy and results, brings the work tree's tests/ into it and runs again only the
+# mutants that survived (tests are only added, so a killed mutant stays killed). Per module it writes MODULE.results (mutmut's summary) and MODULE.survivors
 # (the diff of every surviving mutant) to $MUTWORK.
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/.." && pwd)
@@ -36,7 +38,7 @@ declare -A TESTS=(
 declare -A KEYWORDS=(
   [eos]="tait"
   [kernel]="kernel or wendland or gradient"
-  [limit]="critical_modulus or error or elastic or transfer or refinement or probe_metrics"
+  [limit]="critical_modulus or error or elastic or transfer or refinement or probe or elevation or crossing"
 )
 modules=("$@")
 [ ${#modules[@]} -gt 0 ] || modules=(eos kernel convergence limit analytical)
@@ -45,10 +47,17 @@ export NUMBA_NUM_THREADS=1 PYTHONDONTWRITEBYTECODE=1
 for m in "${modules[@]}"; do
   src=${SOURCE[$m]:?unknown module $m}
   copy="$WORK/$m"
-  rm -rf "$copy"
-  mkdir -p "$copy"
-  # the committed files of $MUTREV (default HEAD): MUTREV=<commit> scores an older suite
-  git -C "$REPO" archive "${MUTREV:-HEAD}" | tar -x -C "$copy"
+  if [ "${MUTSURVIVORS:-0}" = 1 ]; then
+    [ -f "$copy/.mutmut-cache" ] || { echo "no earlier run in $copy"; exit 1; }
+    rm -rf "$copy/tests" && cp -r "$REPO/tests" "$copy/tests" && cp "$REPO/pyproject.toml" "$copy/"
+    ids=$(cd "$copy" && "$VENV/bin/mutmut" result-ids survived 2>/dev/null)
+  else
+    rm -rf "$copy"
+    mkdir -p "$copy"
+    # the committed files of $MUTREV (default HEAD): MUTREV=<commit> scores an older suite
+    git -C "$REPO" archive "${MUTREV:-HEAD}" | tar -x -C "$copy"
+    ids=""
+  fi
   tests=""
   for t in ${TESTS[$m]}; do  # test files the revision does not have are left out
     case $t in tests/*.py) [ -f "$copy/$t" ] || continue ;; esac
@@ -58,8 +67,12 @@ for m in "${modules[@]}"; do
   [ -z "${KEYWORDS[$m]:-}" ] || runner="$runner -k '${KEYWORDS[$m]}'"
   echo "== $m: $src ($runner)"
   start=$(date +%s)
-  (cd "$copy" && PYTHONPATH="$copy" nice -n 15 "$VENV/bin/mutmut" run \
-     --paths-to-mutate "$src" --tests-dir tests --runner "$runner" --no-progress >/dev/null 2>&1 || true)
+  for id in ${ids:-all}; do
+    [ "$id" = all ] && id=""
+    (cd "$copy" && PYTHONPATH="$copy" nice -n 15 "$VENV/bin/mutmut" run $id \
+       --paths-to-mutate "$src" --tests-dir tests --runner "$runner" --no-progress \
+       >/dev/null 2>&1 || true)
+  done
   (cd "$copy" && "$VENV/bin/mutmut" results > "$WORK/$m.results" 2>&1 || true)
   : > "$WORK/$m.survivors"
   for id in $(cd "$copy" && "$VENV/bin/mutmut" result-ids survived 2>/dev/null); do

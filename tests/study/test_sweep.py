@@ -290,6 +290,61 @@ def test_probe_metrics_of_a_closed_form_history():
     assert d == pytest.approx(B, rel=1e-6) and td == pytest.approx(T1 + T2 / 2, abs=2e-7)
 
 
+@pytest.mark.serial
+def test_the_initial_elevation_follows_an_early_depression_and_may_be_absent():
+    # a depression first (u > 0), then the elevation (u < 0) of depth 7 um at t[4], then a
+    # depression again: the initial elevation is the one after the first sign change to u < 0
+    t = np.arange(10) * 1e-5
+    u = np.array([0.0, 2e-6, 3e-6, -1e-6, -7e-6, -2e-6, 4e-6, -9e-6, 5e-6, 0.0])
+    assert initial_elevation(t, u) == (7e-6, t[4])
+    # one elevated sample; no elevation at all (0 at the first time)
+    assert initial_elevation(t, np.where(np.arange(10) == 5, -3e-6, 1e-6)) == (3e-6, t[5])
+    assert initial_elevation(t + 1e-6, np.abs(u)) == (0.0, 1e-6)
+    assert max_depression(t, u) == (5e-6, t[8])
+    assert max_depression(t, -np.abs(u) - 1e-9) == (0.0, t[0])  # never depressed
+
+
+@pytest.mark.serial
+def test_a_probe_metric_reads_the_probe_at_its_radius():
+    from ancm_fenicsx.study.limit import probe_metric, probe_series
+
+    t = np.linspace(0.0, 1e-3, 11)
+    radii = np.array([0.0, 0.5e-3, 1.0e-3, 1.5e-3])
+    uz = np.outer(np.sin(np.pi * t / 1e-3), [4e-6, 3e-6, -2e-6, 1e-6])
+    h = {"time": t, "probes/radius": radii, "probes/uz": uz}
+    np.testing.assert_array_equal(probe_series(h, 1.0e-3), uz[:, 2])
+    assert probe_metric(h, "initial_elevation", 1.0e-3) == pytest.approx((2e-6, 5e-4))
+    with pytest.raises(ValueError, match="no probe at r = 0.0012"):
+        probe_series(h, 1.2e-3)
+
+
+@pytest.mark.serial
+def test_a_crossing_on_the_stiffest_sample_is_that_modulus():
+    c = critical_modulus([1e4, 2e4, 4e4], [1.0, 2.0, 5.0], [0.0, 0.0, 5.0])
+    assert c.E_crit_Pa == 4e4 and c.bracket_Pa == (4e4, 4e4) and c.crossings_Pa == (4e4,)
+    # two crossings: both listed, the stiffer first
+    c = critical_modulus([1e4, 2e4, 4e4], [1.0, -1.0, 1.0], [0.0, 0.0, 0.0])
+    assert c.crossings_Pa == pytest.approx([math.sqrt(2e4 * 4e4), math.sqrt(1e4 * 2e4)])
+
+
+@pytest.mark.serial
+def test_an_error_of_exactly_the_tolerance_is_within_it():
+    el = error_limit([4e4, 2e4, 1e4], [0.10, 0.05, 0.20], tol=0.10)
+    assert el.status == "crossing" and el.bracket_Pa == (1e4, 2e4)
+    el = error_limit([4e4, 2e4, 1e4], [0.20, 0.10, 0.30], tol=0.10)
+    assert el.status == "beyond at the stiffest modulus" and el.within_again_Pa == (2e4,)
+    el = error_limit([4e4, 2e4, 1e4], [0.05, 0.20, 0.10], tol=0.10)
+    assert el.status == "crossing" and el.within_again_Pa == (1e4,)
+
+
+@pytest.mark.serial
+def test_an_error_curve_is_read_at_its_own_end_samples():
+    pi, err = [0.1, 0.2, 0.4], [0.05, -0.08, 0.3]
+    assert error_at_elastic_number(pi, err, 0.1) == pytest.approx(0.05)
+    assert error_at_elastic_number(pi, err, 0.4) == pytest.approx(0.3)
+    assert error_at_elastic_number([0.1, 0.2], [0.05, 0.1], 0.1) == pytest.approx(0.05)
+
+
 # ------------------------------------------------------------------ planning
 def test_plan_names_validates_and_refuses_bad_input():
     specs = plan(CASE1, E=[47400, 4740], models=["ancm", "sph"], overrides=TINY)
