@@ -185,6 +185,14 @@ def test_the_pressure_at_one_time_is_eq2_in_si_units():
         )
 
 
+def test_the_support_ends_with_the_load():
+    load = AnalyticalLoad(R0_M, U0_M_S, RHO_KG_M3, end_time_nondim=1.8533)
+    T = R0_M / U0_M_S
+    assert load.support_radius_m(1.8 * T) == pytest.approx(math.sqrt(_C * 1.8) * R0_M)
+    assert load.support_radius_m(1.9 * T) == 0.0 and load.support_radius_m(-T) == 0.0
+    np.testing.assert_array_equal(load.pressure_Pa([0.0, 1e-4], 1.9 * T), [0.0, 0.0])
+
+
 def test_the_impulse_is_the_integral_of_the_force():
     load = AnalyticalLoad(R0_M, U0_M_S, RHO_KG_M3, end_time_nondim=1.8533)
     T = R0_M / U0_M_S

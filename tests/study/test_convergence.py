@@ -136,9 +136,9 @@ def test_two_coarse_grids_that_agree_are_not_a_monotonic_sequence():
 
 
 def test_the_half_range_is_of_the_three_finest_over_the_finest():
-    # finest first 2.0, 2.3, 1.8 (then a far coarser 9.0): half range (2.3 - 1.8) / 2 / 2.0
+    # finest first 2.0, 2.3, 1.8 (then a far coarser 0.5): half range (2.3 - 1.8) / 2 / 2.0
     sizes = [DX[2], DX[1], DX[0], 2 * DX[0]]
-    t = convergence_table(sizes, [{"f": v} for v in (2.0, 2.3, 1.8, 9.0)], "dx_m")["f"]
+    t = convergence_table(sizes, [{"f": v} for v in (2.0, 2.3, 1.8, 0.5)], "dx_m")["f"]
     assert t["kind"] == "oscillatory"
     ref, why = reference_value(t, 0.2)
     assert ref == 2.0 and why == "finest (oscillatory, half range 12.5%)"
