@@ -6,6 +6,7 @@ import csv
 import dataclasses
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,7 +28,7 @@ from ancm_fenicsx.study.limit import (
 )
 from ancm_fenicsx.study.study_file import Study
 from ancm_fenicsx.study.sweep import SweepError, finished_status, plan, sweep
-from tests.conftest import REPO
+from tests.conftest import REPO, all_ranks_agree
 
 CASE1 = str(REPO / "cases/case1.toml")
 TINY = {
@@ -59,6 +60,7 @@ FIGURES = [
 
 
 # ------------------------------------------------------------------ the critical-E finder
+@pytest.mark.serial
 @pytest.mark.parametrize("E_crit", [6000.0, 10000.0, 31000.0])
 @pytest.mark.parametrize("slope", [2e-6, -5e-6])
 def test_critical_modulus_recovers_a_known_crossing(E_crit, slope):
@@ -72,6 +74,7 @@ def test_critical_modulus_recovers_a_known_crossing(E_crit, slope):
     assert lo <= E_crit <= hi and len(c.crossings_Pa) == 1
 
 
+@pytest.mark.serial
 def test_critical_modulus_reports_every_crossing_and_takes_the_highest():
     E = [4740.0, 10000.0, 20000.0, 47400.0]
     c = critical_modulus(E, [1.0, -1.0, 1.0, 1.0], [0.0, 0.0, 0.0, 0.0])
@@ -80,6 +83,7 @@ def test_critical_modulus_reports_every_crossing_and_takes_the_highest():
     assert c.E_crit_Pa == pytest.approx(math.sqrt(10000.0 * 20000.0))  # midpoint in log E
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("offset", [1e-6, -1e-6])
 def test_critical_modulus_refuses_inputs_without_a_crossing(offset):
     E = [47400.0, 20000.0, 4740.0]
@@ -88,6 +92,7 @@ def test_critical_modulus_refuses_inputs_without_a_crossing(offset):
         critical_modulus(E, [s + offset for s in sph], sph)
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     "E, a, s",
     [([1e4], [1.0], [0.0]), ([1e4, 1e4], [1.0, -1.0], [0, 0]), ([1e4, 2e4], [math.nan, 1], [0, 0])],
@@ -98,6 +103,7 @@ def test_critical_modulus_rejects_bad_samples(E, a, s):
 
 
 # ------------------------------------------------------------------ the 10 % error limit
+@pytest.mark.serial
 @pytest.mark.parametrize("E_lim", [5000.0, 11000.0, 30000.0])
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_error_limit_recovers_a_known_modulus(E_lim, sign):
@@ -111,6 +117,7 @@ def test_error_limit_recovers_a_known_modulus(E_lim, sign):
     assert el.within_again_Pa == ()
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     "errors, status",
     [
@@ -123,6 +130,7 @@ def test_error_limit_says_when_there_is_no_crossing(errors, status):
     assert el.status == status and el.E_limit_Pa is None and "no crossing" in str(el)
 
 
+@pytest.mark.serial
 def test_an_error_beyond_only_at_the_stiff_end_is_not_called_beyond_everywhere():
     # an elevation of 0.7 um at 1 MPa, 21 % off there, within 10 % on the soft substrates
     el = error_limit([1e6, 2e5, 47400.0, 20000.0], [0.21, 0.22, 0.099, 0.004])
@@ -131,6 +139,7 @@ def test_an_error_beyond_only_at_the_stiff_end_is_not_called_beyond_everywhere()
     assert "within it at 47,400, 20,000 Pa" in str(el) and "every" not in str(el)
 
 
+@pytest.mark.serial
 def test_error_limit_is_the_first_exceedance_from_the_stiff_side():
     # beyond 10 % at 20 kPa, back within at 4,740 Pa: the limit is the first exceedance
     el = error_limit([4740.0, 20000.0, 47400.0], [0.05, 0.30, 0.02])
@@ -138,6 +147,7 @@ def test_error_limit_is_the_first_exceedance_from_the_stiff_side():
     assert "within again" in str(el)
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     "E, e, tol", [([1e4], [0.1], 0.1), ([1e4, 1e4], [0.0, 0.2], 0.1), ([1e4, 2e4], [0, 0], 0.0)]
 )
@@ -146,6 +156,7 @@ def test_error_limit_rejects_bad_samples(E, e, tol):
         error_limit(E, e, tol=tol)
 
 
+@pytest.mark.serial
 def test_an_undefined_error_is_said_and_the_other_metrics_still_get_their_limit():
     # a short run in which SPH shows no elevation at 200 kPa: (a - 0) / 0 is undefined there
     E = [2e5, 47400.0, 4740.0]
@@ -154,6 +165,7 @@ def test_an_undefined_error_is_said_and_the_other_metrics_still_get_their_limit(
     assert found["peak"].status == "crossing" and found["peak"].bracket_Pa == (4740.0, 47400.0)
 
 
+@pytest.mark.serial
 def test_elastic_numbers_of_case3():
     # rho U0^2 = 815.546 * 4 = 3262.184 Pa; E = 12,000 Pa, mu = E / (2 (1 + nu)) = 4002.67 Pa
     n = elastic_numbers(12000.0, 815.546, 2.0, 0.499)
@@ -162,6 +174,7 @@ def test_elastic_numbers_of_case3():
 
 
 # ------------------------------------------------------------------ the transfer check
+@pytest.mark.serial
 def test_the_transfer_modulus_carries_the_elastic_number():
     # case 3's Pi = 3262.184 / 12000 on the U0 = 3 m/s droplet (rho U0^2 = 7339.914 Pa): the
     # modulus is 12,000 x (3/2)^2 = 27,000 Pa, and elastic_numbers gives Pi back
@@ -173,6 +186,7 @@ def test_the_transfer_modulus_carries_the_elastic_number():
         modulus_at_elastic_number(0.0, 815.546, 3.0)
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_an_error_curve_is_read_at_another_elastic_number(sign):
     # |error| linear in log Pi is read exactly between samples, NaN outside them
@@ -184,6 +198,7 @@ def test_an_error_curve_is_read_at_another_elastic_number(sign):
     assert math.isnan(error_at_elastic_number(pi, err, 1e-3))  # stiffer than every sample
 
 
+@pytest.mark.serial
 def test_the_transfer_moduli_come_from_the_stiffest_limit(tmp_path, capsys):
     # benchmarks/transfer_check.py moduli: the variant's limit is its stiffest metric limit
     import importlib.util
@@ -214,6 +229,7 @@ def test_the_transfer_moduli_come_from_the_stiffest_limit(tmp_path, capsys):
     assert tc.main(["moduli", str(path)]) == 2  # no metric crosses: nothing to transfer
 
 
+@pytest.mark.serial
 def test_refinement_bisects_the_elevation_crossing_in_log_e_whatever_the_other_models():
     from types import SimpleNamespace
 
@@ -237,6 +253,7 @@ def test_refinement_bisects_the_elevation_crossing_in_log_e_whatever_the_other_m
     assert _refinement(results) == pytest.approx(math.sqrt(20000.0 * 10000.0))
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("period_s", [5e-6, 10e-6])
 def test_the_averaged_l2_error_keeps_the_slow_difference_and_drops_the_fast_one(period_s):
     # u_ref = B sin(pi t / T) over one slow hump; u adds a slow 5 % excess and a fast ripple of
@@ -260,6 +277,7 @@ def test_the_averaged_l2_error_keeps_the_slow_difference_and_drops_the_fast_one(
     assert err["l2_error_r1_averaged"] == pytest.approx(0.05, abs=0.003)
 
 
+@pytest.mark.serial
 def test_probe_metrics_of_a_closed_form_history():
     # u = -A sin(pi t / T1) for t < T1 (elevation), then +B sin(pi (t - T1) / T2) (depression)
     t = np.linspace(0.0, 3e-3, 30001)
@@ -270,6 +288,61 @@ def test_probe_metrics_of_a_closed_form_history():
     assert e == pytest.approx(A, rel=1e-6) and te == pytest.approx(T1 / 2, abs=2e-7)
     d, td = max_depression(t, u)
     assert d == pytest.approx(B, rel=1e-6) and td == pytest.approx(T1 + T2 / 2, abs=2e-7)
+
+
+@pytest.mark.serial
+def test_the_initial_elevation_follows_an_early_depression_and_may_be_absent():
+    # a depression first (u > 0), then the elevation (u < 0) of depth 7 um at t[4], then a
+    # depression again: the initial elevation is the one after the first sign change to u < 0
+    t = np.arange(10) * 1e-5
+    u = np.array([0.0, 2e-6, 3e-6, -1e-6, -7e-6, -2e-6, 4e-6, -9e-6, 5e-6, 0.0])
+    assert initial_elevation(t, u) == (7e-6, t[4])
+    # one elevated sample; no elevation at all (0 at the first time)
+    assert initial_elevation(t, np.where(np.arange(10) == 5, -3e-6, 1e-6)) == (3e-6, t[5])
+    assert initial_elevation(t + 1e-6, np.abs(u)) == (0.0, 1e-6)
+    assert max_depression(t, u) == (5e-6, t[8])
+    assert max_depression(t, -np.abs(u) - 1e-9) == (0.0, t[0])  # never depressed
+
+
+@pytest.mark.serial
+def test_a_probe_metric_reads_the_probe_at_its_radius():
+    from ancm_fenicsx.study.limit import probe_metric, probe_series
+
+    t = np.linspace(0.0, 1e-3, 11)
+    radii = np.array([0.0, 0.5e-3, 1.0e-3, 1.5e-3])
+    uz = np.outer(np.sin(np.pi * t / 1e-3), [4e-6, 3e-6, -2e-6, 1e-6])
+    h = {"time": t, "probes/radius": radii, "probes/uz": uz}
+    np.testing.assert_array_equal(probe_series(h, 1.0e-3), uz[:, 2])
+    assert probe_metric(h, "initial_elevation", 1.0e-3) == pytest.approx((2e-6, 5e-4))
+    with pytest.raises(ValueError, match="no probe at r = 0.0012"):
+        probe_series(h, 1.2e-3)
+
+
+@pytest.mark.serial
+def test_a_crossing_on_the_stiffest_sample_is_that_modulus():
+    c = critical_modulus([1e4, 2e4, 4e4], [1.0, 2.0, 5.0], [0.0, 0.0, 5.0])
+    assert c.E_crit_Pa == 4e4 and c.bracket_Pa == (4e4, 4e4) and c.crossings_Pa == (4e4,)
+    # two crossings: both listed, the stiffer first
+    c = critical_modulus([1e4, 2e4, 4e4], [1.0, -1.0, 1.0], [0.0, 0.0, 0.0])
+    assert c.crossings_Pa == pytest.approx([math.sqrt(2e4 * 4e4), math.sqrt(1e4 * 2e4)])
+
+
+@pytest.mark.serial
+def test_an_error_of_exactly_the_tolerance_is_within_it():
+    el = error_limit([4e4, 2e4, 1e4], [0.10, 0.05, 0.20], tol=0.10)
+    assert el.status == "crossing" and el.bracket_Pa == (1e4, 2e4)
+    el = error_limit([4e4, 2e4, 1e4], [0.20, 0.10, 0.30], tol=0.10)
+    assert el.status == "beyond at the stiffest modulus" and el.within_again_Pa == (2e4,)
+    el = error_limit([4e4, 2e4, 1e4], [0.05, 0.20, 0.10], tol=0.10)
+    assert el.status == "crossing" and el.within_again_Pa == (1e4,)
+
+
+@pytest.mark.serial
+def test_an_error_curve_is_read_at_its_own_end_samples():
+    pi, err = [0.1, 0.2, 0.4], [0.05, -0.08, 0.3]
+    assert error_at_elastic_number(pi, err, 0.1) == pytest.approx(0.05)
+    assert error_at_elastic_number(pi, err, 0.4) == pytest.approx(0.3)
+    assert error_at_elastic_number([0.1, 0.2], [0.05, 0.1], 0.1) == pytest.approx(0.05)
 
 
 # ------------------------------------------------------------------ planning
@@ -294,6 +367,7 @@ def test_plan_names_validates_and_refuses_bad_input():
         plan(CASE1, models=["sph"], overrides={"run.quarter": True})
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     "key, value, case1_dx, case5_dx",
     [
@@ -316,6 +390,7 @@ def test_plan_applies_per_case_overrides_to_that_case_only(key, value, case1_dx,
     assert follower == {"case1": True, "case5": False}
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("key", ["case9:sph.dx_m", ":sph.dx_m"])
 def test_plan_refuses_overrides_for_a_case_it_does_not_have(key):
     with pytest.raises(CaseError, match="case"):
@@ -323,6 +398,7 @@ def test_plan_refuses_overrides_for_a_case_it_does_not_have(key):
 
 
 # ------------------------------------------------------------------ the study, end to end
+@pytest.mark.serial
 def test_the_paper_study_file_plans_its_twenty_eight_runs():
     # cases 1-5 and case 1's droplet on two stiff substrates (1 MPa, 200 kPa), four models each
     specs = Study.from_file(REPO / "cases/study.toml").plan()
@@ -343,6 +419,7 @@ def test_the_paper_study_file_plans_its_twenty_eight_runs():
     assert by["case4-ancm-ga"].geometry_aware.follower
 
 
+@pytest.mark.serial
 def test_the_transfer_study_runs_the_second_droplet_at_one_elastic_number_and_twice_it():
     # ANCM-RW and SPH on the U0 = 3 m/s droplet with the study's step rule and probes; the two
     # moduli at rho U0^2 / E = 0.3188 (the study's peak-force limit) and 2 x 0.3188
@@ -358,6 +435,7 @@ def test_the_transfer_study_runs_the_second_droplet_at_one_elastic_number_and_tw
     assert lo == pytest.approx(0.3188, rel=1e-4) and hi == pytest.approx(2 * lo, rel=1e-5)
 
 
+@pytest.mark.serial
 def test_a_case_of_its_own_axes_and_an_unknown_one():
     c5 = str(REPO / "cases/case5.toml")
     study = Study(cases=(CASE1, c5), models=("ancm",), vary={"nu": (0.45, 0.49)})
@@ -372,14 +450,14 @@ def test_a_case_of_its_own_axes_and_an_unknown_one():
 
 def _study(out, *extra):
     study = out.parent / f"{out.name}.toml"
-    if MPI.COMM_WORLD.rank == 0:
-        lines = ["[study]", f"cases = [{CASE1!r}, {str(REPO / 'cases/case5.toml')!r}]"]
-        lines += ['models = ["ancm", "ancm-ga", "sph"]', "[overrides]"]
-        lines += [f'"{k}" = {json.dumps(v)}' for k, v in TINY.items()]
-        for model in ("ancm", "ancm-ga"):
-            lines += [f"[model_overrides.{model}]", '"run.quarter" = true']
-        study.write_text("\n".join(lines) + "\n")
-    MPI.COMM_WORLD.Barrier()
+    with all_ranks_agree(MPI.COMM_WORLD):
+        if MPI.COMM_WORLD.rank == 0:
+            lines = ["[study]", f"cases = [{CASE1!r}, {str(REPO / 'cases/case5.toml')!r}]"]
+            lines += ['models = ["ancm", "ancm-ga", "sph"]', "[overrides]"]
+            lines += [f'"{k}" = {json.dumps(v)}' for k, v in TINY.items()]
+            for model in ("ancm", "ancm-ga"):
+                lines += [f"[model_overrides.{model}]", '"run.quarter" = true']
+            study.write_text("\n".join(lines) + "\n")
     argv = ["study", str(study), "--out", str(out), "--t-end", "2e-4", "--quiet"]
     return cli_main(argv + list(extra))
 
@@ -387,24 +465,84 @@ def _study(out, *extra):
 def _mark(comm, run_dir, status):
     """Make a finished run look as if it had ended with ``status`` (rank 0 writes)."""
     comm.Barrier()
-    if comm.rank == 0:
-        p = run_dir / "summary.json"
-        s = json.loads(p.read_text())
-        s.update(complete=False, status=status)
-        p.write_text(json.dumps(s))
-    comm.Barrier()
+    with all_ranks_agree(comm):
+        if comm.rank == 0:
+            p = run_dir / "summary.json"
+            s = json.loads(p.read_text())
+            s.update(complete=False, status=status)
+            p.write_text(json.dumps(s))
 
 
-def _mtimes(out):
-    return {p.parent.name: p.stat().st_mtime_ns for p in sorted(out.glob("*/summary.json"))}
+@pytest.fixture
+def runs_started(monkeypatch, comm):
+    """A run counter: ``runs_started()`` (collective) gives the names of the runs the sweep
+    started since the last call, from every rank's sub-communicator."""
+    import ancm_fenicsx.study.sweep as sweep_module
+
+    started: list[str] = []
+    real = sweep_module.run
+
+    def counting(case, model, out, sub, *args, **kwargs):
+        if sub.rank == 0:
+            started.append(Path(out).name)
+        return real(case, model, out, sub, *args, **kwargs)
+
+    monkeypatch.setattr(sweep_module, "run", counting)
+
+    def names() -> list[str]:
+        gathered = sorted(n for part in comm.allgather(list(started)) for n in part)
+        started.clear()
+        return gathered
+
+    return names
+
+
+RUN_NAMES = sorted(f"case{n}-{m}" for n in (1, 5) for m in ("ancm", "ancm-ga", "sph"))
+#: per figure: the title (a part of it), the y label (a part) and the labels of its curves
+#: (legend entries; the study's 2 cases x 3 models, each model's force with eq. (4))
+FIGURE_CONTENT = {
+    "fig04_force_case1.png": ("Contact force", "contact force F [N]", 6),
+    "fig09_force_sph.png": ("SPH: contact force", "contact force F [N]", 3),
+    "fig10_force_ancm.png": ("ANCM: contact force", "contact force F [N]", 3),
+    "fig10ga_force_ancm-ga.png": ("ANCM-GA: contact force", "contact force F [N]", 3),
+    "fig12_displacement_r1mm.png": ("r = 1.0 mm", "$u_z$ at r = 1.0 mm", 6),
+}
+
+
+def _check_figures(saved):
+    for name in FIGURES:
+        if name.endswith(".png"):
+            assert name in saved, name  # every figure was drawn and saved
+    for name, (title, ylabel, n_labels) in FIGURE_CONTENT.items():
+        main = saved[name][0]
+        assert title in main["title"] and ylabel in main["ylabel"], (name, main)
+        assert main["xlabel"] == "time since impact T [ms]", name
+        assert len(main["legend"]) == n_labels, (name, main["legend"])
+    # the force figures of one model: eq. (4) and one curve per case, the stiffer case first
+    legend = saved["fig10_force_ancm.png"][0]["legend"]
+    assert legend[0] == "eq. (4)" and "E = 47,400 Pa" in legend[1] and "E = 4,740 Pa" in legend[2]
+    # fig. 12: every model of every case, an inset of the start of the impact
+    fig12 = saved["fig12_displacement_r1mm.png"]
+    assert len(fig12) == 2 and fig12[1]["title"] == "start of impact"
+    models = {label.split(":")[0] for label in fig12[0]["legend"]}
+    assert models == {"ANCM", "ANCM-GA", "SPH"}
+    # the limit figures and the error figure: one axes per metric at least, curves drawn
+    for name in ("limit.png", "limit_ancm-ga.png", "error_vs_E.png"):
+        assert saved[name] and all(ax["n_lines"] > 0 for ax in saved[name]), (name, saved[name])
 
 
 @pytest.mark.slow
-def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp, comm):
+def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(
+    shared_tmp, comm, runs_started, saved_figures
+):
     out = shared_tmp / "study"
     assert _study(out) == 0
+    assert runs_started() == RUN_NAMES
     for name in FIGURES:
-        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+        assert (out / name).is_file(), name
+    with all_ranks_agree(comm):
+        if comm.rank == 0:  # rank 0 draws the figures
+            _check_figures(saved_figures)
     table = (out / "table.md").read_text()
     for label in ("case1", "case5"):
         for model in ("ANCM", "SPH", "ANCM-GA"):
@@ -424,29 +562,22 @@ def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp
     by_E = {float(r["E_Pa"]): r for r in rows if r["model"] == "ANCM"}
     for E, e in zip(limits["peak_force"]["E_Pa"], limits["peak_force"]["errors"], strict=True):
         assert e == pytest.approx(float(by_E[E]["peak_force_error_vs_sph"]), rel=1e-9)
-    first = _mtimes(out)
-    assert len(first) == 6
 
     # a second call computes nothing
     comm.Barrier()
     assert _study(out) == 0
-    assert _mtimes(out) == first
+    assert runs_started() == []
 
     # a run left incomplete (what an interruption writes) is redone, and only that one
     _mark(comm, out / "case5-sph", "interrupted")
     assert _study(out) == 0
-    again = _mtimes(out)
-    assert again["case5-sph"] != first["case5-sph"]
-    assert {k: v for k, v in again.items() if k != "case5-sph"} == {
-        k: v for k, v in first.items() if k != "case5-sph"
-    }
+    assert runs_started() == ["case5-sph"]
     assert json.loads((out / "case5-sph" / "summary.json").read_text())["complete"]
 
     # a run that diverged would diverge again: it counts as done, and the study says so
     _mark(comm, out / "case1-ancm-ga", "unstable")
-    before = _mtimes(out)
     assert _study(out) == 3  # some run did not complete
-    assert _mtimes(out) == before
+    assert runs_started() == []
 
 
 @pytest.mark.parametrize(
@@ -457,18 +588,19 @@ def test_study_writes_every_figure_resumes_and_redoes_incomplete_runs(shared_tmp
         ("geometry_aware.follower", False, False),  # only ANCM-GA reads [geometry_aware]
     ],
 )
-def test_changed_parameters_are_recomputed(shared_tmp, comm, key, value, recomputed):
+def test_changed_parameters_are_recomputed(shared_tmp, comm, runs_started, key, value, recomputed):
     out = shared_tmp / f"changed-{key}"
     base = {**TINY, "run.quarter": True, "run.max_steps": 5}
     kw = dict(out=out, verbose=False, comm=comm)
     (r,) = sweep(plan(CASE1, E=[2e4], models=["ancm"], overrides=base), **kw)
-    t0 = (out / r.name / "summary.json").stat().st_mtime_ns
+    assert runs_started() == [r.name]
     (r,) = sweep(plan(CASE1, E=[2e4], models=["ancm"], overrides={**base, key: value}), **kw)
-    assert ((out / r.name / "summary.json").stat().st_mtime_ns != t0) == recomputed
+    assert runs_started() == ([r.name] if recomputed else [])
     if recomputed:
         assert r.history["attrs"][key] == value
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     "model, reads, ignores",
     [("ancm", (), ("sph", "geometry_aware")), ("sph", ("sph",), ("geometry_aware",))],
