@@ -36,7 +36,6 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from mpi4py import MPI
 
 from ancm_fenicsx import config
 from ancm_fenicsx.cli import main as cli_main
@@ -46,9 +45,7 @@ from ancm_fenicsx.study.study_file import Study
 from tests.conftest import REPO
 from tests.e2e.test_bad_input import to_toml
 
-pytestmark = pytest.mark.skipif(
-    MPI.COMM_WORLD.size > 1, reason="serial input fuzzing; the 2-rank session runs the MPI paths"
-)
+pytestmark = pytest.mark.serial  # input fuzzing: the 2-rank session runs the MPI paths
 
 CASE1 = REPO / "cases/case1.toml"
 BASE = tomllib.loads(CASE1.read_text())

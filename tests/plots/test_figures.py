@@ -8,7 +8,6 @@ import math
 
 import numpy as np
 import pytest
-from mpi4py import MPI
 
 from ancm_fenicsx.plots import loads as L
 from ancm_fenicsx.plots import run as R
@@ -20,9 +19,7 @@ from ancm_fenicsx.study.limit import error_limits
 from ancm_fenicsx.study.report import load_study
 from tests.plots.synthetic import MODULI_PA, make_study
 
-pytestmark = pytest.mark.skipif(
-    MPI.COMM_WORLD.size > 1, reason="figures are drawn on rank 0 alone: a serial test"
-)
+pytestmark = pytest.mark.serial  # figures are drawn on rank 0 alone
 
 
 @pytest.fixture(scope="module")

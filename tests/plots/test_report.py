@@ -11,15 +11,12 @@ import subprocess
 import sys
 
 import pytest
-from mpi4py import MPI
 
 from ancm_fenicsx.study.report import load_study, run_status
 from tests.conftest import REPO
 from tests.plots.synthetic import MODULI_PA, make_study
 
-pytestmark = pytest.mark.skipif(
-    MPI.COMM_WORLD.size > 1, reason="the report is written on rank 0 alone: a serial test"
-)
+pytestmark = pytest.mark.serial  # the report is written on rank 0 alone
 
 #: what ``ancm report`` writes for a study of the four models at three moduli
 EXPECTED = (

@@ -10,6 +10,8 @@ from sph.axisymmetric import AxisymmetricDropletSolver, make_axisymmetric_drople
 
 from .conftest import C0_M_S, DROPLET_MASS_KG, NU_M2_S, R0_M, RHO_KG_M3, U0_M_S
 
+pytestmark = pytest.mark.serial  # the droplet is numba only: no MPI in it
+
 
 @pytest.mark.parametrize("n_radius", [12, 24, 48])
 def test_droplet_mass_is_the_spheres_and_placement_as_in_3d(n_radius):

@@ -9,6 +9,8 @@ from sph.eos import tait_density_array
 
 from .conftest import C0_M_S, R0_M, RHO_KG_M3
 
+pytestmark = pytest.mark.serial  # the droplet is numba only: no MPI in it
+
 
 def _droplet(n_radius):
     params = SPHParameters(dx_m=R0_M / n_radius, sound_speed_m_s=C0_M_S, delta=0.0)

@@ -10,6 +10,8 @@ from tests.conftest import REPO
 
 from .conftest import C0_M_S, DROPLET_MASS_KG, NU_M2_S, R0_M, RHO_KG_M3, U0_M_S
 
+pytestmark = pytest.mark.serial  # the droplet is numba only: no MPI in it
+
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_nodal_forces_balance_ring_forces(seed):
