@@ -86,8 +86,10 @@ def pytest_collection_modifyitems(config, items):
 def describe_figure(fig) -> list[dict]:
     """What a matplotlib figure shows, per axes (insets after their parent): title, axis labels,
     the lines and their labels, the legend's entries, the meshes and images, each line's data
-    by label."""
+    by label; and with every axes the figure's suptitle and its figure legend's entries."""
     axes = []
+    suptitle = fig._suptitle.get_text() if fig._suptitle is not None else ""
+    figure_legend = [t.get_text() for lg in fig.legends for t in lg.get_texts()]
     for ax in [a for parent in fig.axes for a in (parent, *parent.child_axes)]:
         labels = [ln.get_label() for ln in ax.lines if not ln.get_label().startswith("_")]
         legend = ax.get_legend()
@@ -101,6 +103,8 @@ def describe_figure(fig) -> list[dict]:
                 "legend": [t.get_text() for t in legend.get_texts()] if legend else [],
                 "n_meshes": len(ax.collections) + len(ax.images),
                 "data": {ln.get_label(): (ln.get_xdata(), ln.get_ydata()) for ln in ax.lines},
+                "suptitle": suptitle,
+                "figure_legend": figure_legend,
             }
         )
     return axes

@@ -453,6 +453,7 @@ DOCUMENTED_SCHEMA = {
         "distribution": (str, "packed"),
         "contact_damping_ratio": (float, 0.5),
         "substepping": (str, "straddling"),
+        "geometry": (str, ""),  # "": the substrate's
     },
     "geometry_aware": {
         "follower": (bool, True),

@@ -52,6 +52,10 @@ class AxisymmetricDropletSolver(DropletSolver):
         h_i_m: Each ring's smoothing length of the last rate pass (m), storage order.
     """
 
+    #: a checkpoint also holds the rings' smoothing lengths: the time step after a restart
+    #: reads the last rate pass's ``h_i`` (:meth:`time_step_limits_s`)
+    _STATE_ARRAYS = (*DropletSolver._STATE_ARRAYS, "h_i_m")
+
     def __init__(
         self,
         particles: ParticleSet,

@@ -180,6 +180,8 @@ def case_mutations(draw):
         value = numbers[how]
         if kind is int and math.isfinite(value):
             value = int(value) if how != "huge" else 10**300
+            if how == "negative":
+                value = min(value, -1)  # (a negative float above -1 truncates to the sentinel 0)
         if how == "nan":
             must = not meta["nan"]
         elif how == "inf":

@@ -34,18 +34,20 @@ def test_the_force_figure_shows_the_runs_forces(short_run, saved_figures, capsys
     assert (short_run / "figs/force.png").stat().st_size > 0
     (ax,) = saved_figures["force.png"]
     assert ax["xlabel"] == "time since impact T [ms]" and ax["ylabel"] == "contact force F [N]"
-    assert ax["title"].startswith("ANCM contact force (") and "E = 47,400 Pa" in ax["title"]
+    assert ax["suptitle"].startswith("ANCM contact force (") and "E = 47,400 Pa" in ax["suptitle"]
     h = load_history(short_run)
     a = h["attrs"]
     f_emp = empirical_peak_force_N(
         a["droplet.density_kg_m3"], a["droplet.speed_m_s"], a["droplet.radius_m"]
     )
-    assert ax["legend"] == [
-        "analytical, eq. (4)",
+    empirical = "empirical peak 3.36 $\\rho U_0^2 R_0^2$"
+    # one legend for the figure, outside the data, with every curve of the panel
+    assert ax["legend"] == [] and ax["figure_legend"] == ax["labels"] == [
+        "eq. (4), analytical",
         "ANCM: surface force",
         "ANCM: applied load",
-        f"empirical peak 3.36 $\\rho U_0^2 R_0^2$ = {f_emp:.4f} N",
-        "experiment's peak time, 0.45 ms",
+        empirical,
+        "experiment's peak, 0.45 ms",
     ]
     # the curves are the history's series against the time since impact, in ms
     for label, series in (
@@ -55,20 +57,20 @@ def test_the_force_figure_shows_the_runs_forces(short_run, saved_figures, capsys
         x, y = ax["data"][label]
         np.testing.assert_array_equal(x, time_ms(h))
         np.testing.assert_array_equal(y, h[series])
-    x, y = ax["data"]["analytical, eq. (4)"]
+    x, y = ax["data"]["eq. (4), analytical"]
     np.testing.assert_array_equal(y, h["force/analytical"])
-    assert np.all(np.asarray(ax["data"][ax["legend"][3]][1]) == f_emp)  # a horizontal line
+    assert np.all(np.asarray(ax["data"][empirical][1]) == f_emp)  # a horizontal line
 
 
 def test_the_displacement_figure_has_one_curve_per_probe(short_run, saved_figures):
     assert cli_main(["plot", str(short_run), "--out", str(short_run / "figs")]) == 0
     (ax,) = saved_figures["displacement.png"]
-    assert "positive = depression" in ax["ylabel"]
+    assert ax["ylabel"] == "$u_z$ [µm] (+ = depression)" and ax["title"] == "ANCM"
     h = load_history(short_run)
     radii = h["probes/radius"]
-    assert ax["legend"] == [f"ANCM: r = {r * 1e3:.1f} mm" for r in radii]
+    assert ax["figure_legend"] == ax["labels"] == [f"r = {r * 1e3:.1f} mm" for r in radii]
     for j, r in enumerate(radii):  # u_z in um at each probe radius
-        _, y = ax["data"][f"ANCM: r = {r * 1e3:.1f} mm"]
+        _, y = ax["data"][f"r = {r * 1e3:.1f} mm"]
         np.testing.assert_allclose(y, h["probes/uz"][:, j] * 1e6, rtol=1e-15)
     # the centre is depressed by the impact (positive u_z, the sign convention)
-    assert ax["data"]["ANCM: r = 0.0 mm"][1].max() > 0
+    assert ax["data"]["r = 0.0 mm"][1].max() > 0

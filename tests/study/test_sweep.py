@@ -498,14 +498,14 @@ def runs_started(monkeypatch, comm):
 
 
 RUN_NAMES = sorted(f"case{n}-{m}" for n in (1, 5) for m in ("ancm", "ancm-ga", "sph"))
-#: per figure: the title (a part of it), the y label (a part) and the labels of its curves
-#: (legend entries; the study's 2 cases x 3 models, each model's force with eq. (4))
+#: per figure: its title (a part), the panels' count and the first panel's y label (small
+#: multiples: one panel per case, or per model for Fig. 4)
 FIGURE_CONTENT = {
-    "fig04_force_case1.png": ("Contact force", "contact force F [N]", 6),
-    "fig09_force_sph.png": ("SPH: contact force", "contact force F [N]", 3),
-    "fig10_force_ancm.png": ("ANCM: contact force", "contact force F [N]", 3),
-    "fig10ga_force_ancm-ga.png": ("ANCM-GA: contact force", "contact force F [N]", 3),
-    "fig12_displacement_r1mm.png": ("r = 1.0 mm", "$u_z$ at r = 1.0 mm", 6),
+    "fig04_force_case1.png": ("Contact force, case1", 2, "contact force F [N]"),
+    "fig09_force_sph.png": ("SPH: contact force", 2, "contact force F [N]"),
+    "fig10_force_ancm.png": ("ANCM: contact force", 2, "contact force F [N]"),
+    "fig10ga_force_ancm-ga.png": ("ANCM-GA: contact force", 2, "contact force F [N]"),
+    "fig12_displacement_r1mm.png": ("at r = 1.0 mm", 4, "$u_z$ [µm]"),
 }
 
 
@@ -513,18 +513,25 @@ def _check_figures(saved):
     for name in FIGURES:
         if name.endswith(".png"):
             assert name in saved, name  # every figure was drawn and saved
-    for name, (title, ylabel, n_labels) in FIGURE_CONTENT.items():
-        main = saved[name][0]
-        assert title in main["title"] and ylabel in main["ylabel"], (name, main)
-        assert main["xlabel"] == "time since impact T [ms]", name
-        assert len(main["legend"]) == n_labels, (name, main["legend"])
-    # the force figures of one model: eq. (4) and one curve per case, the stiffer case first
-    legend = saved["fig10_force_ancm.png"][0]["legend"]
-    assert legend[0] == "eq. (4)" and "E = 47,400 Pa" in legend[1] and "E = 4,740 Pa" in legend[2]
-    # fig. 12: every model of every case, an inset of the start of the impact
+    for name, (title, n_panels, ylabel) in FIGURE_CONTENT.items():
+        axes = saved[name]
+        assert title in axes[0]["suptitle"] and len(axes) == n_panels, (name, axes[0])
+        assert axes[0]["ylabel"] == ylabel and axes[-1]["xlabel"] == "time since impact T [ms]"
+        assert all(ax["legend"] == [] for ax in axes), name  # one legend, the figure's
+    # the force figures of one model: a panel per case, the stiffer first, eq. (4) in each
+    ancm = saved["fig10_force_ancm.png"]
+    assert "E = 47,400 Pa" in ancm[0]["title"] and "E = 4,740 Pa" in ancm[1]["title"]
+    assert ancm[0]["figure_legend"][0] == "eq. (4)" and all("eq. (4)" in a["labels"] for a in ancm)
+    # Fig. 4: the two models' forces side by side, with eq. (4)
+    assert {"eq. (4), analytical", "ANCM: surface force", "SPH: contact, 0.1 ms average"} <= set(
+        saved["fig04_force_case1.png"][0]["figure_legend"]
+    )
+    # Fig. 12: a row per case, the whole history and the start of the impact beside it, every
+    # model's curve in each (ANCM, ANCM-GA, SPH)
     fig12 = saved["fig12_displacement_r1mm.png"]
-    assert len(fig12) == 2 and fig12[1]["title"] == "start of impact"
-    models = {label.split(":")[0] for label in fig12[0]["legend"]}
+    assert [ax["title"] for ax in fig12[1::2]] == ["first 0.4 ms", ""]
+    assert all(ax["n_lines"] >= 3 for ax in fig12)
+    models = {label.split(" (")[0] for label in fig12[0]["figure_legend"]}
     assert models == {"ANCM", "ANCM-GA", "SPH"}
     # the limit figures and the error figure: one axes per metric at least, curves drawn
     for name in ("limit.png", "limit_ancm-ga.png", "error_vs_E.png"):

@@ -109,7 +109,10 @@ def test_graded_mesh_is_boxes_and_the_structured_operator_holds(comm, quarter):
 @pytest.mark.parametrize(
     "setting, message",
     [
-        ("substrate.grading_start_m=2.0e-3", "the load reaches"),  # eq. (3) reaches 3.2 mm
+        (
+            "substrate.grading_start_m=2.0e-3",
+            r"grading_start_m = 0.002: \[load\] model = .analytical. reaches r = 0.0032",
+        ),  # eq. (3) reaches 3.2 mm
         ("substrate.grading_start_m=0", "must be positive"),
         ("substrate.grading_ratio=1.0", "must lie in"),
     ],
