@@ -23,7 +23,7 @@ import numpy.typing as npt
 from .contact import ContactResult, build_quad_bins, compute_contact, flat_quad_grid
 from .impact import FORCE_WINDOW_S, empirical_peak_force_N, moving_average
 from .parameters import ContactLaw, SPHParameters
-from .solver import DropletSolver
+from .solver import DropletSolver, ExternalForce
 
 __all__ = ["RigidWallResult", "run_rigid_wall", "empirical_peak_force_N"]
 
@@ -273,12 +273,47 @@ def run_rigid_wall(
         last[:] = [compute_contact(x, v, X, V, quads, law, bins)]
         return last[0].particle_force_N
 
+    return _march_against_wall(
+        solver, contact_force, last, X, end_time_s, max_steps, on_step, speed_m_s, t_start
+    )
+
+
+def _march_against_wall(
+    solver: DropletSolver,
+    contact_force: ExternalForce,
+    last: list[ContactResult],
+    wall_nodes_m: npt.NDArray[np.float64],
+    end_time_s: float,
+    max_steps: int | None,
+    on_step: Callable[[float, npt.NDArray[np.float64], ContactResult], None] | None,
+    speed_m_s: float,
+    t_start: float,
+) -> RigidWallResult:
+    """The time loop of a rigid-wall run (3D or axisymmetric): rates and contact at ``t = 0``,
+    then kick-drift-kick steps to ``end_time_s`` (or ``max_steps``), recording every state.
+
+    Args:
+        solver: The droplet, at ``t = 0``.
+        contact_force: ``contact_force(x, v)``: the particle forces of the wall, which also
+            stores its :class:`ContactResult` as ``last[0]``.
+        last: The list ``contact_force`` fills.
+        wall_nodes_m: The wall's nodes as 3-vectors (n, 3), what ``on_step`` receives.
+        end_time_s: Simulated time (s).
+        max_steps: Optional cap on the number of steps.
+        on_step: Called as ``on_step(time_s, wall_nodes_m, contact)`` at ``t = 0`` and after
+            every step.
+        speed_m_s: Impact speed (m/s), for the result's impact time.
+        t_start: ``time.perf_counter()`` at the start of the run.
+
+    Returns:
+        The :class:`RigidWallResult`.
+    """
     hist = _Histories()
     # Rates (and contact) at t = 0.
     solver.compute_rates(contact_force(solver.x_m, solver.v_m_s))
     hist.record(solver, last[0])
     if on_step is not None:
-        on_step(solver.time_s, X, last[0])
+        on_step(solver.time_s, wall_nodes_m, last[0])
     while solver.time_s < end_time_s * (1.0 - 1e-12):
         if max_steps is not None and solver.n_steps >= max_steps:
             break
@@ -287,7 +322,7 @@ def run_rigid_wall(
         hist.dt_s.append(dt)
         hist.record(solver, last[0])
         if on_step is not None:
-            on_step(solver.time_s, X, last[0])
+            on_step(solver.time_s, wall_nodes_m, last[0])
     return _result(hist, solver, speed_m_s, time.perf_counter() - t_start)
 
 

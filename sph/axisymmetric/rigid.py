@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..contact import ContactResult
-from ..rigid import RigidWallResult, _Histories, _result, _rigid_wall_parameters
+from ..rigid import RigidWallResult, _march_against_wall, _rigid_wall_parameters
 from ..solver import SPHParameters
 from .contact import compute_segment_contact, flat_wall_line
 from .solver import AxisymmetricDropletSolver
@@ -48,21 +48,14 @@ def run_rigid_wall_axisymmetric(
     """Run the axisymmetric droplet against the rigid wall ``z = 0`` (module docstring).
 
     Args:
-        radius_m: Droplet radius ``R0`` (m).
-        speed_m_s: Impact speed ``U0`` (m/s).
-        density_kg_m3: Liquid density (kg/m^3).
-        kinematic_viscosity_m2_s: Kinematic viscosity (m^2/s).
-        dx_m: Particle spacing (m); overrides ``params.dx_m`` (default ``R0/24``).
-        end_time_s: Simulated time (s).
-        params: Numerical parameters; fields may also be given as keyword ``overrides``.
+        radius_m, speed_m_s, density_kg_m3, kinematic_viscosity_m2_s, dx_m, end_time_s,
+            params, max_steps, overrides: As :func:`sph.run_rigid_wall`.
         wall_half_width_m: Radial extent of the wall line (m), default ``6 R0``.
         wall_spacing_m: Node spacing of the wall line (m), default ``2 dx``.
-        max_steps: Optional cap on the number of steps.
         on_step: Called as ``on_step(time_s, wall_nodes_m, contact)`` at ``t = 0`` and after
             every step (module docstring).
         smoothing: The rings' smoothing lengths, one of
             :data:`sph.axisymmetric.solver.SMOOTHING_OPTIONS`.
-        **overrides: :class:`sph.SPHParameters` fields.
 
     Returns:
         The :class:`sph.RigidWallResult` (``force_vector_N`` has zero ``x, y``: the
@@ -86,18 +79,6 @@ def run_rigid_wall_axisymmetric(
         last[:] = [compute_segment_contact(x, v, solver.mass_kg, nodes, None, law, m_ref)]
         return last[0].particle_force_N
 
-    hist = _Histories()
-    solver.compute_rates(contact_force(solver.x_m, solver.v_m_s))
-    hist.record(solver, last[0])
-    if on_step is not None:
-        on_step(solver.time_s, nodes3, last[0])
-    while solver.time_s < end_time_s * (1.0 - 1e-12):
-        if max_steps is not None and solver.n_steps >= max_steps:
-            break
-        dt = min(solver.compute_dt(), end_time_s - solver.time_s)
-        solver.step(dt, contact_force)
-        hist.dt_s.append(dt)
-        hist.record(solver, last[0])
-        if on_step is not None:
-            on_step(solver.time_s, nodes3, last[0])
-    return _result(hist, solver, speed_m_s, time.perf_counter() - t_start)
+    return _march_against_wall(
+        solver, contact_force, last, nodes3, end_time_s, max_steps, on_step, speed_m_s, t_start
+    )
