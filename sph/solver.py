@@ -349,6 +349,23 @@ class DropletSolver(_DropletDiagnostics, _DropletCheckpoints):
         continuity_pass(self._particles, self._nl, c, self._records, self.drho_kg_m3_s, self._pairs)
         self._pairs_fresh = True
 
+    def _set_external_force(self, external_force_N: npt.NDArray[np.float64] | None) -> None:
+        """Store the force of a :meth:`compute_rates` call (``None`` = zero), checked."""
+        if external_force_N is None:
+            self.external_force_N[:] = 0.0
+        else:
+            f = np.asarray(external_force_N, dtype=np.float64)
+            if f.shape != self.x_m.shape:
+                raise ValueError("external_force_N must have shape (N, 3)")
+            self.external_force_N[:] = f
+
+    def _add_external_force(self, given: bool) -> None:
+        """End of :meth:`compute_rates`: ``+ F_ext / m`` (if ``given``) ``+ g e_z``."""
+        add_external_force(
+            self.acc_m_s2, self.external_force_N, self.mass_kg, given, self.params.gravity_m_s2
+        )
+        self._have_rates = True
+
     def compute_rates(self, external_force_N: npt.NDArray[np.float64] | None = None) -> None:
         """Evaluate the acceleration at the current state (second pass).
 
@@ -358,13 +375,7 @@ class DropletSolver(_DropletDiagnostics, _DropletCheckpoints):
             external_force_N: External (contact) force on each particle (N), shape (N, 3),
                 in the current storage order; ``None`` = zero.
         """
-        if external_force_N is None:
-            self.external_force_N[:] = 0.0
-        else:
-            f = np.asarray(external_force_N, dtype=np.float64)
-            if f.shape != self.x_m.shape:
-                raise ValueError("external_force_N must have shape (N, 3)")
-            self.external_force_N[:] = f
+        self._set_external_force(external_force_N)
         if not self._pairs_fresh:  # (else the first pass checked the lists at these positions)
             self._ensure_neighbours()  # (a build permutes the external force with the rest)
         s2, rec = self._scratch[1], self._records
@@ -378,14 +389,7 @@ class DropletSolver(_DropletDiagnostics, _DropletCheckpoints):
         self._momentum_pass(
             self._particles, self._pairs, self._momentum_constants, rec, self.acc_m_s2
         )
-        add_external_force(
-            self.acc_m_s2,
-            self.external_force_N,
-            self.mass_kg,
-            external_force_N is not None,
-            self.params.gravity_m_s2,
-        )
-        self._have_rates = True
+        self._add_external_force(external_force_N is not None)
 
     # ------------------------------------------------------------------ stepping
     def kick_drift(self, dt_s: float) -> None:
@@ -455,7 +459,7 @@ class DropletSolver(_DropletDiagnostics, _DropletCheckpoints):
         """The individual time-step limits of :meth:`compute_dt` (s), by name."""
         if not self._have_rates:
             self.compute_rates(None)
-        h = self.h_m
+        h = self._limiting_h_m()
         vmax = self.max_speed_m_s()
         amax = largest_norm(self.acc_m_s2)
         limits = {
@@ -465,3 +469,7 @@ class DropletSolver(_DropletDiagnostics, _DropletCheckpoints):
             "contact": self._contact_dt_s,
         }
         return limits
+
+    def _limiting_h_m(self) -> float:
+        """The smoothing length of the acoustic, viscous and force limits (m): ``h``."""
+        return self.h_m

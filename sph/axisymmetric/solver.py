@@ -16,15 +16,11 @@ stable step is the 3D one (the ring oscillators have the same frequency).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import numpy.typing as npt
 
-from ..diagnostics import largest_norm
 from ..droplet import ParticleSet
 from ..equations import pressures_into
-from ..integrator import add_external_force
 from ..solver import DropletSolver, SPHParameters
 from .droplet import make_axisymmetric_droplet
 from .equations import (
@@ -153,13 +149,7 @@ class AxisymmetricDropletSolver(DropletSolver):
             external_force_N: Force on each ring (N), shape (N, 3) as ``(F_r, 0, F_z)``, in
                 the current storage order; ``None`` = zero.
         """
-        if external_force_N is None:
-            self.external_force_N[:] = 0.0
-        else:
-            f = np.asarray(external_force_N, dtype=np.float64)
-            if f.shape != self.x_m.shape:
-                raise ValueError("external_force_N must have shape (N, 3)")
-            self.external_force_N[:] = f
+        self._set_external_force(external_force_N)
         if not self._pairs_fresh:
             self._ensure_neighbours()
         self._update_smoothing_lengths()  # (of the updated densities)
@@ -176,28 +166,11 @@ class AxisymmetricDropletSolver(DropletSolver):
             self._axi,
             self.acc_m_s2,
         )
-        add_external_force(
-            self.acc_m_s2,
-            self.external_force_N,
-            self.mass_kg,
-            external_force_N is not None,
-            self.params.gravity_m_s2,
-        )
-        self._have_rates = True
+        self._add_external_force(external_force_N is not None)
 
-    def time_step_limits_s(self) -> dict[str, float]:
-        """The limits of :meth:`sph.DropletSolver.compute_dt` with the smallest ``h_i``."""
-        if not self._have_rates:
-            self.compute_rates(None)
-        h = float(self.h_i_m.min())
-        vmax = self.max_speed_m_s()
-        amax = largest_norm(self.acc_m_s2)
-        return {
-            "acoustic": self.params.cfl * h / (self.c0_m_s + vmax),
-            "viscous": 0.125 * h * h / self.nu_m2_s if self.nu_m2_s > 0.0 else math.inf,
-            "force": 0.25 * math.sqrt(h / amax) if amax > 0.0 else math.inf,
-            "contact": self._contact_dt_s,
-        }
+    def _limiting_h_m(self) -> float:
+        """The smallest ``h_i`` (m): the time-step limits are those of the finest ring."""
+        return float(self.h_i_m.min())
 
     def density_rate_now(self) -> npt.NDArray[np.float64]:
         """``d rho / dt`` at the current state (kg/m^3/s), storage order (a copy; for checks)."""
