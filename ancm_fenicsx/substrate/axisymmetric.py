@@ -50,7 +50,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from ancm_fenicsx import compat
-from ancm_fenicsx.substrate.face import owned_face_nodes
+from ancm_fenicsx.substrate.face import FaceNodes
 from ancm_fenicsx.substrate.operator import AssembledOperator
 from ancm_fenicsx.substrate.solver import ExplicitSolver, _assemble_diagonal
 from meshes.axisymmetric import build_axisymmetric_mesh
@@ -184,7 +184,7 @@ class AxisymmetricOperator(AssembledOperator):
         return traffic
 
 
-class AxisymmetricFace:
+class AxisymmetricFace(FaceNodes):
     """The impact face z = 0 of the (r, z) section as this rank sees it: what the loads of
     r and t read (:class:`~ancm_fenicsx.substrate.face.FaceQuadrature`, ``z_dof_mask``) and
     what a coupled droplet exchanges (:meth:`gather`, :meth:`scatter`: the interface of the 3D
@@ -201,18 +201,10 @@ class AxisymmetricFace:
     """
 
     def __init__(self, V, facet_tags, tag: int = FACET_TAGS["impact"]):
-        self.V = V
-        self.comm: MPI.Comm = V.mesh.comm
-        imap = V.dofmap.index_map
-        self.n_owned_dofs = imap.size_local * 2
-        coords, self.z_tol_m, self.owned_nodes = owned_face_nodes(V, 1)
+        coords = self._set_owned_nodes(V)
         self.owned_xy_m = np.column_stack(
             [coords[self.owned_nodes, 0], np.zeros(self.owned_nodes.size)]
         )
-        self.owned_dofs = (2 * self.owned_nodes[:, None] + np.arange(2)[None, :]).astype(np.int64)
-        mask = np.zeros((imap.size_local, 2))
-        mask[self.owned_nodes, 1] = 1.0
-        self.z_dof_mask = mask.ravel()
         self.segments, self.segment_r_m = self._segments(coords, facet_tags, tag)
 
     def gather(self, u_owned: np.ndarray, v_owned: np.ndarray, out: np.ndarray) -> None:
@@ -231,20 +223,10 @@ class AxisymmetricFace:
         out_owned[self.owned_dofs[:, 1]] = rows_N[:, 2]
 
     def _segments(self, coords, facet_tags, tag):
-        mesh = self.V.mesh
-        mesh.topology.create_connectivity(1, 2)
-        f2c = mesh.topology.connectivity(1, 2)
-        n_owned_cells = mesh.topology.index_map(2).size_local
-        nodes = []
-        for facet in facet_tags.indices[facet_tags.values == tag]:
-            cell = f2c.links(facet)[0]
-            if cell >= n_owned_cells:
-                continue
-            cell_nodes = self.V.dofmap.cell_dofs(cell)
-            on_face = cell_nodes[np.abs(coords[cell_nodes, 1]) < self.z_tol_m]
-            if on_face.size != 2:
-                raise RuntimeError("an impact edge does not have 2 nodes on z = 0")
-            nodes.append(on_face[np.argsort(coords[on_face, 0])])
+        nodes = [
+            on_face[np.argsort(coords[on_face, 0])]
+            for on_face in self._impact_facet_nodes(coords, facet_tags, tag)
+        ]
         segments = np.asarray(nodes, dtype=np.int64).reshape(-1, 2)
         return segments, np.ascontiguousarray(coords[segments, 0]).reshape(-1, 2)
 

@@ -11,6 +11,8 @@ at Gauss points of those quadrilaterals into nodal forces, as dolfinx would asse
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import dolfinx.fem
 import numba
 import numpy as np
@@ -21,7 +23,14 @@ from ancm_fenicsx import compat
 from ancm_fenicsx.loads.base import PressureLoad
 from meshes.substrate import FACET_TAGS
 
-__all__ = ["FaceQuadrature", "ImpactFace", "NodalForce", "face_gauss_rule", "owned_face_nodes"]
+__all__ = [
+    "FaceNodes",
+    "FaceQuadrature",
+    "ImpactFace",
+    "NodalForce",
+    "face_gauss_rule",
+    "owned_face_nodes",
+]
 
 
 def face_gauss_rule(degree: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -76,7 +85,56 @@ def owned_face_nodes(V, z_axis: int) -> tuple[np.ndarray, float, np.ndarray]:
     return coords, z_tol_m, nodes
 
 
-class ImpactFace:
+class FaceNodes:
+    """The owned nodes of the impact face z = 0 and their dofs: the part the 3D block's face
+    (:class:`ImpactFace`) and the axisymmetric section's
+    (:class:`~ancm_fenicsx.substrate.axisymmetric.AxisymmetricFace`) share. The mesh's
+    dimension d (3 or 2) is the number of displacement components; z is the last.
+
+    Attributes:
+        V, comm: the displacement space and its communicator.
+        n_owned_dofs: the number of owned dofs.
+        z_tol_m: the tolerance [m] of "on the face".
+        owned_nodes: the owned nodes on z = 0 (local node indices), shape (n,).
+        owned_dofs: their dofs, shape (n, d).
+        z_dof_mask: 1.0 on the z-dofs of the owned face nodes, 0 elsewhere (owned dofs).
+    """
+
+    def _set_owned_nodes(self, V) -> np.ndarray:
+        """Set the attributes above; returns the dof coordinates (owned and ghost nodes)."""
+        d = V.mesh.topology.dim
+        self.V = V
+        self.comm: MPI.Comm = V.mesh.comm
+        imap = V.dofmap.index_map
+        self.n_owned_dofs = imap.size_local * d
+        coords, self.z_tol_m, self.owned_nodes = owned_face_nodes(V, d - 1)
+        self.owned_dofs = (d * self.owned_nodes[:, None] + np.arange(d)[None, :]).astype(np.int64)
+        mask = np.zeros((imap.size_local, d))
+        mask[self.owned_nodes, d - 1] = 1.0
+        self.z_dof_mask = mask.ravel()
+        return coords
+
+    def _impact_facet_nodes(self, coords, facet_tags, tag) -> Iterator[np.ndarray]:
+        """The nodes on z = 0 (2 of an edge, 4 of a face; in the cell's order) of every
+        impact facet of a cell this rank owns."""
+        mesh = self.V.mesh
+        tdim = mesh.topology.dim
+        mesh.topology.create_connectivity(tdim - 1, tdim)
+        f2c = mesh.topology.connectivity(tdim - 1, tdim)
+        n_owned_cells = mesh.topology.index_map(tdim).size_local
+        n_nodes, kind = (2, "edge") if tdim == 2 else (4, "facet")
+        for facet in facet_tags.indices[facet_tags.values == tag]:
+            cell = f2c.links(facet)[0]
+            if cell >= n_owned_cells:
+                continue
+            cell_nodes = self.V.dofmap.cell_dofs(cell)
+            on_face = cell_nodes[np.abs(coords[cell_nodes, tdim - 1]) < self.z_tol_m]
+            if on_face.size != n_nodes:
+                raise RuntimeError(f"an impact {kind} does not have {n_nodes} nodes on z = 0")
+            yield on_face
+
+
+class ImpactFace(FaceNodes):
     """The impact face z = 0 as this rank sees it.
 
     Attributes:
@@ -89,33 +147,13 @@ class ImpactFace:
     """
 
     def __init__(self, V, facet_tags, tag: int = FACET_TAGS["impact"]):
-        self.V = V
-        self.comm: MPI.Comm = V.mesh.comm
-        imap = V.dofmap.index_map
-        self.n_owned_dofs = imap.size_local * 3
-        coords, self.z_tol_m, self.owned_nodes = owned_face_nodes(V, 2)
+        coords = self._set_owned_nodes(V)
         self.owned_xy_m = np.ascontiguousarray(coords[self.owned_nodes, :2])
-        self.owned_dofs = (3 * self.owned_nodes[:, None] + np.arange(3)[None, :]).astype(np.int64)
-        mask = np.zeros((imap.size_local, 3))
-        mask[self.owned_nodes, 2] = 1.0
-        self.z_dof_mask = mask.ravel()
         self.quads, self.quad_xy_m = self._quads(coords, facet_tags, tag)
 
     def _quads(self, coords, facet_tags, tag):
-        mesh = self.V.mesh
-        tdim = mesh.topology.dim
-        mesh.topology.create_connectivity(tdim - 1, tdim)
-        f2c = mesh.topology.connectivity(tdim - 1, tdim)
-        n_owned_cells = mesh.topology.index_map(tdim).size_local
         nodes, xys = [], []
-        for facet in facet_tags.indices[facet_tags.values == tag]:
-            cell = f2c.links(facet)[0]
-            if cell >= n_owned_cells:
-                continue
-            cell_nodes = self.V.dofmap.cell_dofs(cell)
-            on_face = cell_nodes[np.abs(coords[cell_nodes, 2]) < self.z_tol_m]
-            if on_face.size != 4:
-                raise RuntimeError("an impact facet does not have 4 nodes on z = 0")
+        for on_face in self._impact_facet_nodes(coords, facet_tags, tag):
             xy = coords[on_face, :2]
             centre = xy.mean(axis=0)
             order = np.argsort(np.arctan2(xy[:, 1] - centre[1], xy[:, 0] - centre[0]))
