@@ -19,9 +19,9 @@ from ancm_fenicsx.cli import main as cli_main
 from ancm_fenicsx.config import load_case
 from ancm_fenicsx.io.checkpoint import CheckpointError, RunLock
 from ancm_fenicsx.runner import RunInterrupted, run
-from ancm_fenicsx.substrate import solver as solver_module
 from tests.conftest import REPO, all_ranks_agree
 from tests.e2e.test_run import COARSE as FE_COARSE
+from tests.helpers import stop_on_rank0_during
 from tests.models.test_sph_droplet import COARSE as SPH_BASE
 
 # the coarse blocks of the run and coupled-SPH tests, with a field output later in the run
@@ -59,17 +59,6 @@ def _datasets(f):
     names = []
     f.visititems(lambda name, obj: names.append(name) if isinstance(obj, h5py.Dataset) else None)
     return names
-
-
-def _stop_after(monkeypatch, comm, step):
-    """Rank 0 alone 'receives SIGTERM' during step ``step`` (as in test_run.py)."""
-    original = solver_module.ExplicitSolver.step
-
-    def stopped(self, f_ext=None, stop=False, checkpoint=False):
-        stop = stop or (self.step_index == step and comm.rank == 0)
-        return original(self, f_ext, stop, checkpoint)
-
-    monkeypatch.setattr(solver_module.ExplicitSolver, "step", stopped)
 
 
 # series that are round-off residuals, compared on the scale of what they balance
@@ -114,7 +103,7 @@ def reference(tmp_path_factory):
 def _interrupted(model, out, comm, monkeypatch, extra=()):
     """The run stopped by a signal after ``RUNS[model][2]`` steps (checkpoint on the stop)."""
     with monkeypatch.context() as m:
-        _stop_after(m, comm, RUNS[model][2])
+        stop_on_rank0_during(m, comm, RUNS[model][2])
         case = _case(model, ["run.checkpoint_interval_s=inf", *extra])
         with pytest.raises(RunInterrupted, match="continue with --restart"):
             run(case, _model(model), out, comm, verbose=False)

@@ -15,19 +15,11 @@ from ancm_fenicsx.models.face_load import FaceLoad
 from ancm_fenicsx.models.geometry_aware import GeometryAwareLoad, droplet_momentum_kg_m_s
 from ancm_fenicsx.runner import build_solver, run
 from tests.conftest import REPO
-
-COARSE = [
-    "substrate.length_m=8e-3",
-    "substrate.width_m=8e-3",
-    "substrate.height_m=2e-3",
-    "substrate.h_top_m=375e-6",
-    "substrate.h_bottom_m=375e-6",
-    "run.quarter=true",
-]
+from tests.helpers import QUARTER_BLOCK
 
 
 def _case(n: int = 1, extra=()):
-    return load_case(REPO / f"cases/case{n}.toml", COARSE + list(extra))
+    return load_case(REPO / f"cases/case{n}.toml", QUARTER_BLOCK + list(extra))
 
 
 def _context(case, solver, comm):

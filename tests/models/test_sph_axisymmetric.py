@@ -17,8 +17,8 @@ import pytest
 from ancm_fenicsx.cli import main as cli_main
 from ancm_fenicsx.config import CaseError, load_case
 from ancm_fenicsx.runner import RunInterrupted, run
-from ancm_fenicsx.substrate import solver as solver_module
 from tests.conftest import REPO
+from tests.helpers import stop_on_rank0_during
 from tests.models.test_sph_droplet import COARSE as COARSE_3D
 
 AXI = 'substrate.geometry="axisymmetric"'
@@ -117,23 +117,12 @@ def test_the_coupled_energy_balance_is_the_3d_droplets(coupled):
     assert summary["energy_balance_error"] < 1e-10  # the substrate's own balance
 
 
-def _stop_after(monkeypatch, comm, step):
-    """Rank 0 alone 'receives SIGTERM' during step ``step`` (as tests/e2e/test_restart.py)."""
-    original = solver_module.ExplicitSolver.step
-
-    def stopped(self, f_ext=None, stop=False, checkpoint=False):
-        stop = stop or (self.step_index == step and comm.rank == 0)
-        return original(self, f_ext, stop, checkpoint)
-
-    monkeypatch.setattr(solver_module.ExplicitSolver, "step", stopped)
-
-
 def test_a_restart_continues_bit_for_bit(coupled, shared_tmp, comm, monkeypatch):
     rule, reference, _, ref = coupled
     out = shared_tmp / "restarted"
     case = _case(f"sph.substepping='{rule}'")
     with monkeypatch.context() as m:
-        _stop_after(m, comm, STOP_STEP)
+        stop_on_rank0_during(m, comm, STOP_STEP)
         stop = _case(f"sph.substepping='{rule}'", "run.checkpoint_interval_s=inf")
         with pytest.raises(RunInterrupted, match="continue with --restart"):
             run(stop, "sph", out, comm, verbose=False)

@@ -26,6 +26,7 @@ from ancm_fenicsx.substrate.solver import SolverOptions
 from meshes.axisymmetric import build_axisymmetric_mesh
 from tests.conftest import REPO
 from tests.e2e.test_run import COARSE
+from tests.helpers import assert_free_vibration_conserves_energy
 from tests.substrate.test_solver import (
     CASE1_LOAD,
     make_solver,
@@ -248,16 +249,7 @@ def test_energy_conserved_without_load_or_dashpots(comm, bulk_viscosity):
     x = solver.V.tabulate_dof_coordinates()[: solver.n_own // 2]
     u0 = np.zeros((x.shape[0], 2))
     u0[:, 1] = 1e-6 * np.cos(np.pi * x[:, 0] / 6e-3) * np.sin(np.pi * x[:, 1] / 2e-3)
-    solver.set_initial_state(u0=u0.ravel())
-    energy = []
-    for _ in range(1000):
-        d = solver.step()
-        energy.append(d.kinetic_J + d.strain_J + d.viscous_J)
-    energy = np.array(energy)
-    assert energy[0] > 0
-    assert np.abs(energy - energy[0]).max() <= 1e-6 * energy[0]
-    if bulk_viscosity:
-        assert d.viscous_J > 0
+    assert_free_vibration_conserves_energy(solver, u0, bulk_viscosity)
 
 
 def test_energy_balance_under_load(comm):

@@ -22,16 +22,8 @@ from ancm_fenicsx.runner import build_solver
 from ancm_fenicsx.substrate.geometries import SOLVERS
 from ancm_fenicsx.substrate.points import PointLocator
 from tests.conftest import REPO, all_ranks_agree
+from tests.helpers import QUARTER_BLOCK
 
-#: a quarter block of 4 x 4 x 2 mm, 375 um elements: 726 hexahedra, 1008 nodes
-COARSE = [
-    "substrate.length_m=8e-3",
-    "substrate.width_m=8e-3",
-    "substrate.height_m=2e-3",
-    "substrate.h_top_m=375e-6",
-    "substrate.h_bottom_m=375e-6",
-    "run.quarter=true",
-]
 A = np.array([[1e-3, 2e-4, -3e-4], [5e-4, -2e-3, 1e-4], [-1e-4, 3e-4, 4e-3]])
 B = np.array([1e-6, -2e-6, 3e-6])
 TIMES_S = (1e-5, 2e-5)
@@ -53,7 +45,7 @@ def _von_mises_Pa(case) -> float:
 @pytest.fixture(scope="module")
 def built():
     """The case and its solver, built by every rank together (module scope)."""
-    case = load_case(REPO / "cases/case1.toml", COARSE)
+    case = load_case(REPO / "cases/case1.toml", QUARTER_BLOCK)
     solver, _ = build_solver(case, MPI.COMM_WORLD)
     return case, solver
 

@@ -19,6 +19,7 @@ from ancm_fenicsx.substrate.face import FaceQuadrature, NodalForce
 from ancm_fenicsx.substrate.material import ElasticMaterial
 from ancm_fenicsx.substrate.solver import ExplicitSolver, SolverOptions, TimeStepError, probe_rings
 from meshes.substrate import build_substrate_mesh
+from tests.helpers import assert_free_vibration_conserves_energy
 
 CASE1_LOAD = AnalyticalLoad(1.5e-3, 2.0, 815.546, end_time_nondim=1.39e-3 * 2 / 1.5e-3)
 
@@ -214,16 +215,7 @@ def test_energy_conserved_without_load_or_dashpots(comm, bulk_viscosity):
     xyz = solver.V.tabulate_dof_coordinates()[: solver.n_own // 3]
     u0 = np.zeros((xyz.shape[0], 3))
     u0[:, 2] = 1e-6 * np.cos(np.pi * xyz[:, 0] / 3e-3) * np.sin(np.pi * xyz[:, 2] / 2e-3)
-    solver.set_initial_state(u0=u0.ravel())
-    energy = []
-    for _ in range(1000):
-        d = solver.step()
-        energy.append(d.kinetic_J + d.strain_J + d.viscous_J)
-    energy = np.array(energy)
-    assert energy[0] > 0
-    assert np.abs(energy - energy[0]).max() <= 1e-6 * energy[0]
-    if bulk_viscosity:
-        assert d.viscous_J > 0  # the bulk viscosity dissipates, and the balance accounts for it
+    assert_free_vibration_conserves_energy(solver, u0, bulk_viscosity)
 
 
 def test_energy_balance_under_load(comm):
