@@ -34,6 +34,7 @@ __all__ = [
     "KERNEL_SUPPORT_RADIUS",
     "wendland_c2_normalization",
     "wendland_c2",
+    "wendland_c2_scaled",
     "wendland_c2_dwdr",
     "wendland_c2_gradient",
     "wendland_c2_gradient_factor",
@@ -70,12 +71,28 @@ def wendland_c2(r_m: float, h_m: float) -> float:
     Returns:
         Kernel value in 1/m^3 (zero for ``r >= 2h``).
     """
+    return wendland_c2_scaled(r_m, h_m, wendland_c2_normalization(h_m))
+
+
+@njit
+def wendland_c2_scaled(r_m: float, h_m: float, normalization: float) -> float:
+    """Evaluate ``normalization (1 - q/2)^4 (2q + 1)``, zero for ``q = r/h >= 2``: the
+    polynomial of the 3D kernel and of the 2D one (:mod:`sph.axisymmetric.kernel`).
+
+    Args:
+        r_m: Distance between the two particles (m), ``r >= 0``.
+        h_m: Smoothing length (m).
+        normalization: The dimension's constant (:func:`wendland_c2_normalization`).
+
+    Returns:
+        Kernel value in the units of ``normalization``.
+    """
     q = r_m / h_m
     if q >= 2.0:
         return 0.0
     t = 1.0 - 0.5 * q
     t2 = t * t
-    return wendland_c2_normalization(h_m) * t2 * t2 * (2.0 * q + 1.0)
+    return normalization * t2 * t2 * (2.0 * q + 1.0)
 
 
 @njit

@@ -130,6 +130,30 @@ class AxisymmetricConstants:
         return (self.h_m, self.c0_m_s, self.nu_m2_s, self.delta, self.alpha)
 
 
+@njit(inline="always")
+def _list_entry(t, nbr_i, n_i, i, hi, hs):
+    # Entry t of i's list (t == n_i: i itself, for its own mirror), the pair's h_ij =
+    # (h_i + h_j) / 2 and (2 h_ij)^2.
+    j = np.int64(nbr_i[t]) if t < n_i else np.int64(i)  # (prange's i is unsigned)
+    h = 0.5 * (hi + hs[j])
+    return j, h, 4.0 * h * h
+
+
+@njit(inline="always")
+def _pair_offsets(mirror, ri, zi, vri, vzi, x, v, j):
+    # (dr, dz, dv_r, dv_z, |x_ij|^2) of the real pair i-j (mirror == 0) or of the pair i-j'
+    # with the mirror j' at (-r_j, z_j), velocity (-v_rj, v_zj).
+    dz = zi - x[j, 2]
+    dvz = vzi - v[j, 2]
+    if mirror == 0:
+        dr = ri - x[j, 0]
+        dvr = vri - v[j, 0]
+    else:
+        dr = ri + x[j, 0]
+        dvr = vri + v[j, 0]
+    return dr, dz, dvr, dvz, dr * dr + dz * dz
+
+
 @njit(error_model="numpy")
 def _continuity_row(i, nbr_i, n_i, x, v, rho, m, hs, c0, delta):
     # d rho_i / dt over the list of i and its own mirror (t == n_i): real pair, then mirror;
@@ -144,25 +168,15 @@ def _continuity_row(i, nbr_i, n_i, x, v, rho, m, hs, c0, delta):
     s_dif = 0.0
     s_grad = 0.0
     for t in range(n_i + 1):
-        j = np.int64(nbr_i[t]) if t < n_i else np.int64(i)  # (prange's i is unsigned)
-        h = 0.5 * (hi + hs[j])
-        r2max = 4.0 * h * h
+        j, h, r2max = _list_entry(t, nbr_i, n_i, i, hi, hs)
         rj = x[j, 0]
         mu_j = m[j] / (TWO_PI * rj)
         a_j = mu_j / rho[j]
         drho = rho[j] - rhoi
-        dz = zi - x[j, 2]
-        dvz = vzi - v[j, 2]
         for mirror in range(2):
-            if mirror == 0:
-                if j == i:
-                    continue
-                dr = ri - rj
-                dvr = vri - v[j, 0]
-            else:
-                dr = ri + rj  # the mirror j' at (-r_j, z_j), velocity (-v_rj, v_zj)
-                dvr = vri + v[j, 0]
-            r2 = dr * dr + dz * dz
+            if mirror == 0 and j == i:
+                continue  # (t == n_i: i's own mirror only)
+            dr, dz, dvr, dvz, r2 = _pair_offsets(mirror, ri, zi, vri, vzi, x, v, j)
             if r2 < r2max:
                 f = wendland_c2_2d_gradient_factor(r2, 1.0 / h, wendland_c2_2d_gradient_constant(h))
                 s_rho += mu_j * (dvr * f * dr + dvz * f * dz)
@@ -263,9 +277,7 @@ def _momentum_row(i, nbr_i, n_i, x, v, rho, p, m, hs, c0, nu, alpha):
     s_az = 0.0
     s_hoop = 0.0
     for t in range(n_i + 1):
-        j = np.int64(nbr_i[t]) if t < n_i else np.int64(i)  # (prange's i is unsigned)
-        h = 0.5 * (hi + hs[j])
-        r2max = 4.0 * h * h
+        j, h, r2max = _list_entry(t, nbr_i, n_i, i, hi, hs)
         eta2 = 0.01 * h * h
         rj = x[j, 0]
         m_j = m[j]
@@ -275,18 +287,10 @@ def _momentum_row(i, nbr_i, n_i, x, v, rho, p, m, hs, c0, nu, alpha):
         wpr_j = (rj / ri) * pr_j
         kv = nu * mu_j * (1.0 / rhoi + 1.0 / rhoj) * (ri + rj) / (2.0 * ri)
         kav = alpha * c0 * h * m_j / (math.pi * (ri + rj) * 0.5 * (rhoi + rhoj))
-        dz = zi - x[j, 2]
-        dvz = vzi - v[j, 2]
         for mirror in range(2):
-            if mirror == 0:
-                if j == i:
-                    continue
-                dr = ri - rj
-                dvr = vri - v[j, 0]
-            else:
-                dr = ri + rj
-                dvr = vri + v[j, 0]
-            r2 = dr * dr + dz * dz
+            if mirror == 0 and j == i:
+                continue  # (t == n_i: i's own mirror only)
+            dr, dz, dvr, dvz, r2 = _pair_offsets(mirror, ri, zi, vri, vzi, x, v, j)
             if r2 >= r2max:
                 continue
             f = wendland_c2_2d_gradient_factor(r2, 1.0 / h, wendland_c2_2d_gradient_constant(h))

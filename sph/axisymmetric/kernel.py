@@ -22,6 +22,8 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
+from ..kernel import wendland_c2_scaled
+
 __all__ = [
     "wendland_c2_2d_normalization",
     "wendland_c2_2d",
@@ -49,12 +51,7 @@ def wendland_c2_2d(r_m: float, h_m: float) -> float:
         r_m: Distance (m).
         h_m: Smoothing length (m).
     """
-    q = r_m / h_m
-    if q >= 2.0:
-        return 0.0
-    t = 1.0 - 0.5 * q
-    t2 = t * t
-    return wendland_c2_2d_normalization(h_m) * t2 * t2 * (2.0 * q + 1.0)
+    return wendland_c2_scaled(r_m, h_m, wendland_c2_2d_normalization(h_m))
 
 
 @njit
