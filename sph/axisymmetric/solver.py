@@ -48,6 +48,9 @@ class AxisymmetricDropletSolver(DropletSolver):
         h_i_m: Each ring's smoothing length of the last rate pass (m), storage order.
     """
 
+    # (h_i of the last pass sets the next step's time-step limit: a restart needs it)
+    _STATE_ARRAYS = (*DropletSolver._STATE_ARRAYS, "h_i_m")
+
     def __init__(
         self,
         particles: ParticleSet,
