@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from ancm_fenicsx.models.base import LoadingContext
-from ancm_fenicsx.models.sph_droplet import DropletCoupler
+from ancm_fenicsx.models.sph_droplet import DropletCoupler, _case_droplet
 
 __all__ = ["AxisymmetricSPHCoupler"]
 
@@ -44,14 +44,7 @@ class AxisymmetricSPHCoupler(DropletCoupler):
         from sph.axisymmetric import AxisymmetricDropletSolver, SegmentCoupling
 
         self.ids, self.X_ref = _face_line(xy)
-        d = ctx.case.droplet
-        self.droplet = AxisymmetricDropletSolver.from_droplet(
-            d.radius_m,
-            d.speed_m_s,
-            d.density_kg_m3,
-            d.kinematic_viscosity_m2_s,
-            ctx.case.sph_parameters,
-        )
+        self.droplet = _case_droplet(ctx, AxisymmetricDropletSolver)
         self.coupling = SegmentCoupling(self.droplet, substepping=ctx.case.sph.substepping)
         return f"{self.X_ref.shape[0] - 1:,} face segments"
 

@@ -318,16 +318,22 @@ class SPHCoupler(DropletCoupler):
         from sph.coupling import SurfaceCoupling
 
         self.ids, self.X_ref, quads = _face_grid(xy)
-        d = ctx.case.droplet
-        self.droplet = DropletSolver.from_droplet(
-            d.radius_m,
-            d.speed_m_s,
-            d.density_kg_m3,
-            d.kinematic_viscosity_m2_s,
-            ctx.case.sph_parameters,
-        )
+        self.droplet = _case_droplet(ctx, DropletSolver)
         self.coupling = SurfaceCoupling(self.droplet, quads, substepping=ctx.case.sph.substepping)
         return f"{quads.shape[0]:,} face quads"
+
+
+def _case_droplet(ctx: LoadingContext, solver_class: type[Any]) -> Any:
+    """Rank 0: the case's ``[droplet]`` as ``solver_class.from_droplet`` builds it, with the
+    case's resolved SPH parameters (a :class:`sph.DropletSolver` or a subclass)."""
+    d = ctx.case.droplet
+    return solver_class.from_droplet(
+        d.radius_m,
+        d.speed_m_s,
+        d.density_kg_m3,
+        d.kinematic_viscosity_m2_s,
+        ctx.case.sph_parameters,
+    )
 
 
 def _face_grid(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
