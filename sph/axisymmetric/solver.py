@@ -49,7 +49,7 @@ class AxisymmetricDropletSolver(DropletSolver):
     """
 
     #: a checkpoint also holds the rings' smoothing lengths: the time step after a restart
-    #: reads the last rate pass's ``h_i`` (:meth:`time_step_limits_s`)
+    #: reads the last rate pass's ``h_i`` (:meth:`_limiting_h_m`)
     _STATE_ARRAYS = (*DropletSolver._STATE_ARRAYS, "h_i_m")
 
     def __init__(
