@@ -748,8 +748,24 @@ def _check_sph(v: _Values, fail: _Fail) -> None:
             f"particle spacing above R0/4 = {r0 / 4:.4g} m: fewer than 4 particles per radius "
             "cannot represent the droplet",
         )
+    dx = sph["dx_m"] or r0 / 24.0
+    if dx > 0 and r0 / dx > _MAX_R0_OVER_DX:  # (compared as R0/dx: its cube may overflow)
+        fail(
+            "sph",
+            "dx_m",
+            f"R0 / dx = {r0 / dx:.3g}: more than {MAX_PARTICLES:.0e} particles "
+            f"((4 pi / 3)(R0 / dx)^3), which would not fit in memory; use dx_m >= "
+            f"{r0 / _MAX_R0_OVER_DX:.3g} m",
+        )
     if sph["sound_speed_m_s"] < 0:
         fail("sph", "sound_speed_m_s", "must be positive, or 0 for the default from U0")
+    if sph["sound_speed_m_s"] > MAX_SOUND_SPEED_M_S:
+        fail(
+            "sph",
+            "sound_speed_m_s",
+            f"above {MAX_SOUND_SPEED_M_S:g} m/s: the weakly-compressible droplet's numerical "
+            "sound speed stands in for a real liquid's (about 1,000-1,500 m/s), never above it",
+        )
     _check_mach_number(v, fail)
     if sph["distribution"] not in _DISTRIBUTIONS:
         fail("sph", "distribution", f"must be one of {_DISTRIBUTIONS}")
@@ -760,6 +776,13 @@ def _check_sph(v: _Values, fail: _Fail) -> None:
     if sph["contact_damping_ratio"] < 0.0:  # (NaN and inf: refused as floats already)
         fail("sph", "contact_damping_ratio", "must be >= 0 (0 = no dashpot)")
 
+
+#: the most particles of a droplet (3D) a case may ask for: 8 arrays of (N, 3) doubles and
+#: neighbour lists of ~60 entries make ~1 kB a particle, 1e9 particles 1 TB
+MAX_PARTICLES = 1.0e9
+_MAX_R0_OVER_DX = (3.0 * MAX_PARTICLES / (4.0 * math.pi)) ** (1.0 / 3.0)
+#: the largest numerical sound speed accepted [m/s]: ten times a real liquid's (water 1,480 m/s)
+MAX_SOUND_SPEED_M_S = 1.5e4
 
 #: the largest Mach number of the droplet's flow accepted (refused above): the weakly-compressible
 #: droplet's density varies by ~Ma^2, about 10 % here, where the liquid stops behaving as the

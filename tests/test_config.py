@@ -155,6 +155,8 @@ BAD = [
     ("droplet.speed_m_s=1e300", r"\[droplet\] speed_m_s = 1e\+300: must be below 1,000 m/s"),
     ("sph.dx_m=-1e-5", r"\[sph\] dx_m = -1e-05: must be positive, or 0 for R0/24"),
     ("sph.dx_m=1.5e-3", r"\[sph\] dx_m = 0.0015: particle spacing above R0/4"),
+    ("sph.dx_m=1e-300", r"\[sph\] dx_m = 1e-300: R0 / dx = 1.5e\+297: more than 1e\+09 particles"),
+    ("sph.sound_speed_m_s=1e300", r"\[sph\] sound_speed_m_s = 1e\+300: above 15000 m/s"),
     ("sph.sound_speed_m_s=-1", r"\[sph\] sound_speed_m_s = -1.0: must be positive, or 0"),
     ("sph.contact_damping_ratio=-0.1", r"contact_damping_ratio = -0.1: must be >= 0"),
     ("sph.contact_damping_ratio=inf", r"contact_damping_ratio = inf: must be finite"),

@@ -188,6 +188,9 @@ def case_mutations(draw):
             must = not meta["inf"]
         elif how in ("zero", "huge"):
             must = False  # (zero is a sentinel of some keys; a huge number may be valid)
+        elif key in _OPEN_INTERVALS:  # a negative inside the key's interval is valid
+            lo, hi = _OPEN_INTERVALS[key]
+            must = not lo < value < hi
         else:
             must = how == "-inf" or key not in _NEGATIVE_OK
     table[key] = value
@@ -196,6 +199,8 @@ def case_mutations(draw):
 
 #: keys whose negative values are valid (none: the list documents that)
 _NEGATIVE_OK: frozenset[str] = frozenset()
+#: keys valid in an open interval that holds negatives: Poisson's ratio, in (-1, 0.5)
+_OPEN_INTERVALS: dict[str, tuple[float, float]] = {"poisson_ratio": (-1.0, 0.5)}
 
 
 @_settings(EXAMPLES["case"])

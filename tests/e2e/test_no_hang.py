@@ -38,7 +38,8 @@ def test_a_guarded_rank0_failure_fails_every_rank_and_the_session_goes_on():
     assert done.returncode != 0 and elapsed_s < 90, (elapsed_s, out)
     assert "rank 0's deliberate failure" in out  # rank 0's own assertion
     assert "RankFailure: another rank failed" in out  # rank 1's verdict, gathered
-    assert out.count("1 failed, 1 passed") == 2, out  # each rank: the next test ran in step
+    # the next test ran in step (each rank's summary; Open MPI 5 may forward one rank's only)
+    assert "1 failed, 1 passed" in out, out
 
 
 def test_an_unguarded_rank0_failure_is_stopped_by_the_timeout():
@@ -48,4 +49,6 @@ def test_an_unguarded_rank0_failure_is_stopped_by_the_timeout():
     # the rank-0 failure, then rank 0 waits in the next test for a rank 1 still in the Barrier:
     # the timeout stops the session and prints the stacks of the waiting ranks
     assert out.count("+ Timeout +") >= 2, out  # both ranks' stacks were dumped
-    assert "comm.Barrier()" in out and "comm.sendrecv(" in out, out
+    # rank 1's stack is in the Barrier; rank 0's waiting frame depends on the mpi4py version
+    # (the next test's sendrecv with mpi4py 3, a frame inside mpi4py with mpi4py 4)
+    assert "comm.Barrier()" in out, out
