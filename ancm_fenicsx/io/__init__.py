@@ -7,11 +7,13 @@ module                  responsibility
 ``checkpoint``          checkpoints, restarts and the lock on an output folder
 ``results``             reading runs back: histories, peaks, impulses, time origins
 ======================= ==================================================================
+
+Imported here: the names of ``results`` (reading runs back needs neither MPI nor dolfinx:
+``ancm plot`` and ``ancm report`` are serial commands); ``outputs`` and ``checkpoint``, the
+run's collective writing side (MPI), are imported by their path.
 """
 
-from ancm_fenicsx.io import checkpoint, outputs, results
-from ancm_fenicsx.io.checkpoint import *  # noqa: F403
-from ancm_fenicsx.io.outputs import *  # noqa: F403
+from ancm_fenicsx.io import results
 from ancm_fenicsx.io.results import *  # noqa: F403
 
-__all__ = [*checkpoint.__all__, *outputs.__all__, *results.__all__]
+__all__ = [*results.__all__]
