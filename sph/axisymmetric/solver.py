@@ -113,7 +113,9 @@ class AxisymmetricDropletSolver(DropletSolver):
             gap_m: Distance of the particle nearest the wall to ``z = 0`` (m), default ``dx``.
             smoothing: One of :data:`SMOOTHING_OPTIONS`.
         """
-        p = (params or SPHParameters()).resolve(radius_m, speed_m_s, density_kg_m3)
+        p = params or SPHParameters()
+        if not p.is_resolved:  # (a case's parameters come resolved: sph.parameters)
+            p = p.resolve(radius_m, speed_m_s, density_kg_m3)
         assert p.dx_m is not None
         particles = make_axisymmetric_droplet(
             radius_m, p.dx_m, speed_m_s, density_kg_m3, gap_m, p.smoothing_ratio
