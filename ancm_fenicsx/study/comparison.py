@@ -12,7 +12,14 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ancm_fenicsx.io.results import FORCE_WINDOW_S, RunResult, droplet_momentum_N_s, moving_average
+from ancm_fenicsx.io.results import (
+    FORCE_WINDOW_S,
+    RunResult,
+    droplet_momentum_N_s,
+    moving_average,
+    peak_force,
+    time_since_contact_s,
+)
 from ancm_fenicsx.models.registry import MODELS
 from ancm_fenicsx.study.limit import (
     initial_elevation,
@@ -25,6 +32,7 @@ __all__ = [
     "ERROR_METRICS",
     "MODEL_ORDER",
     "agreement_limit",
+    "droplet_agreement",
     "error_values",
     "errors_against",
     "limit_values",
@@ -35,30 +43,72 @@ __all__ = [
 ]
 
 
+def _rel_l2(a: np.ndarray, b: np.ndarray) -> float:
+    """||a - b|| / ||b|| (nan if b is zero)."""
+    norm = float(np.sqrt(np.sum(b**2)))
+    return float(np.sqrt(np.sum((a - b) ** 2))) / norm if norm else float("nan")
+
+
+def _l2_errors(
+    t_run: np.ndarray, u_run: np.ndarray, t_ref: np.ndarray, u_ref: np.ndarray
+) -> dict[str, float]:
+    """Relative L2 errors of a probe history against a reference history (times since
+    contact), on the reference's times that the run covers: raw (``l2_error_r1``) and after
+    both are averaged over 0.1 ms (``l2_error_r1_averaged``: the part of the difference slower
+    than the particle scale)."""
+    keep = (t_ref >= 0.0) & (t_ref <= t_run[-1])
+    u = np.interp(t_ref[keep], t_run, u_run)
+    t_kept, u_kept = t_ref[keep], u_ref[keep]
+    u_avg, u_ref_avg = (moving_average(t_kept, x, FORCE_WINDOW_S) for x in (u, u_kept))
+    return {"l2_error_r1": _rel_l2(u, u_kept), "l2_error_r1_averaged": _rel_l2(u_avg, u_ref_avg)}
+
+
 def errors_against(r: RunResult, ref: RunResult, radius_m: float = 1.0e-3) -> dict[str, float]:
-    """Relative peak-force error and relative L2 error of the ``radius_m`` displacement history
-    of run ``r`` against the reference run (SPH), on the reference's times since contact; and
-    the same L2 error of the two histories after both are averaged over 0.1 ms
-    (``l2_error_r1_averaged``: the part of the difference slower than the particle scale)."""
+    """Relative peak-force error of run ``r`` against the reference run (SPH) and the relative
+    L2 errors of its ``radius_m`` displacement history, raw (``l2_error_r1``) and after both
+    histories are averaged over 0.1 ms (``l2_error_r1_averaged``: the part of the difference
+    slower than the particle scale), on the reference's times since contact."""
     f, _ = r.peak_force()
     f_ref, _ = ref.peak_force()
     h, g = r.history, ref.history
-    t_ref = g["time"] - ref.time_origin_s
-    keep = (t_ref >= 0.0) & (t_ref <= h["time"][-1] - r.time_origin_s)
-    u_ref = probe_series(g, radius_m)[keep]
-    u = np.interp(t_ref[keep], h["time"] - r.time_origin_s, probe_series(h, radius_m))
-    t_kept = t_ref[keep]
-    u_avg, u_ref_avg = (moving_average(t_kept, x, FORCE_WINDOW_S) for x in (u, u_ref))
+    l2 = _l2_errors(
+        h["time"] - r.time_origin_s,
+        probe_series(h, radius_m),
+        g["time"] - ref.time_origin_s,
+        probe_series(g, radius_m),
+    )
+    return {"peak_force_error": (f - f_ref) / f_ref if f_ref else float("nan"), **l2}
 
-    def rel_l2(a: np.ndarray, b: np.ndarray) -> float:
-        norm = float(np.sqrt(np.sum(b**2)))
-        return float(np.sqrt(np.sum((a - b) ** 2))) / norm if norm else float("nan")
 
-    return {
-        "peak_force_error": (f - f_ref) / f_ref if f_ref else float("nan"),
-        "l2_error_r1": rel_l2(u, u_ref),
-        "l2_error_r1_averaged": rel_l2(u_avg, u_ref_avg),
-    }
+def droplet_agreement(
+    history: dict, reference: dict, radii_m: Sequence[float] = (0.5e-3, 1.0e-3)
+) -> dict[str, float]:
+    """How a coupled droplet run agrees with a reference coupled run of the same case (the
+    ring droplet on the axisymmetric pair against the 3D droplet on the block).
+
+    Returns the relative errors of the 0.1 ms-averaged peak of the contact force
+    (``force/applied``; ``peak_force_error``, and the shift of its time ``peak_time_shift_s``),
+    of the largest depression at each of ``radii_m`` (``depression_error_r<mm>mm``, e.g.
+    ``depression_error_r0.5mm``), and the relative L2 errors of the r = 1 mm history, raw and
+    0.1 ms-averaged, as :func:`errors_against`. Times are since
+    first contact; the arguments are :func:`~ancm_fenicsx.io.results.load_history`
+    dictionaries (a reference may hold only ``time``, ``force/applied``, ``probes/*`` and the
+    time origin).
+    """
+    out: dict[str, float] = {}
+    peaks = [
+        peak_force(time_since_contact_s(h), h["force/applied"], smoothed=True)
+        for h in (history, reference)
+    ]
+    out["peak_force_error"] = (peaks[0][0] - peaks[1][0]) / peaks[1][0]
+    out["peak_time_shift_s"] = peaks[0][1] - peaks[1][1]
+    for radius in radii_m:
+        dep, dep_ref = (max_depression(h["time"], probe_series(h, radius))[0]
+                        for h in (history, reference))  # fmt: skip
+        out[f"depression_error_r{radius * 1e3:g}mm"] = (dep - dep_ref) / dep_ref
+    series = [(time_since_contact_s(h), probe_series(h, 1.0e-3)) for h in (history, reference)]
+    out.update(_l2_errors(*series[0], *series[1]))
+    return out
 
 
 def table_rows(

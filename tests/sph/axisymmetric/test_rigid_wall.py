@@ -6,6 +6,7 @@ import pytest
 
 from sph import ContactLaw
 from sph.axisymmetric import compute_segment_contact, run_rigid_wall_axisymmetric
+from sph.impact import FORCE_WINDOW_S, moving_average
 from tests.conftest import REPO
 
 from .conftest import C0_M_S, DROPLET_MASS_KG, NU_M2_S, R0_M, RHO_KG_M3, U0_M_S
@@ -70,3 +71,32 @@ def test_rigid_wall_to_3_ms_and_impulse_against_the_3d_droplet():
     impulse = np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * res.dt_s)])
     at_1_8 = np.interp(1.8e-3 + 0.5 * dx / U0_M_S, t, impulse)  # (t of the table: after contact)
     assert abs(at_1_8 / m_u0 - _3d_impulse_at(1.8e-3)) < 0.01
+
+
+def _3d_averaged_peak_N():
+    # The 3D packed droplet's 0.1 ms-averaged peak at R0/24 (its table): 0.02344 N, within
+    # 0.7 % of its R0/16-24-32 Richardson value 0.02328 N (docs/sph.md).
+    with h5py.File(REPO / "cases" / "loads" / "rigid-wall-packed-R0_24.h5", "r") as f:
+        t, force = f["wall/time_s"][:], f["wall/force_N"][:]
+    return float(moving_average(t, force, FORCE_WINDOW_S).max())
+
+
+def test_averaged_peak_converges_to_the_3d_droplets():
+    # The ring droplet's 0.1 ms-averaged peak is +11 % above the 3D droplet's at R0/24 and
+    # +2.2 % at R0/48 (measured: 0.02601 and 0.02396 N against 0.02344 N; the R0/24-48-96
+    # sequence converges with order 2.4 to 0.02348 N, docs/sph_axisymmetric.md): the ring
+    # droplet needs twice the 3D droplet's resolution for the 3 % of the 3D comparison. Both
+    # runs to 0.55 ms after contact (the peak is at 0.28-0.30 ms). Asserted: within 3 % at
+    # R0/48, and the error at least halved from R0/24 to R0/48 (it falls by 5).
+    reference = _3d_averaged_peak_N()
+    errors = {}
+    for n in (24, 48):
+        dx = R0_M / n
+        res = run_rigid_wall_axisymmetric(
+            R0_M, U0_M_S, RHO_KG_M3, NU_M2_S, dx_m=dx, end_time_s=0.55e-3 + 0.5 * dx / U0_M_S,
+            wall_spacing_m=dx, sound_speed_m_s=C0_M_S,
+        )  # fmt: skip
+        peak, _ = res.smoothed_peak(FORCE_WINDOW_S)
+        errors[n] = peak / reference - 1.0
+    assert abs(errors[48]) < 0.03
+    assert abs(errors[48]) < 0.5 * abs(errors[24])
