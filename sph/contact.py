@@ -66,7 +66,10 @@ import numpy.typing as npt
 from numba import njit, prange
 from numba.experimental import structref
 
-from . import threads  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
+from . import (
+    _cache,  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
+    threads,  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
+)
 from ._structs import StructType, define_struct
 from .parameters import ContactLaw
 
@@ -267,7 +270,7 @@ class _ContactArrays(structref.StructRefProxy):
 define_struct(_ContactArrays, _ContactArraysType, ("force_N", "quad_index", "xi_eta", "gap_m"))
 
 
-@njit
+@njit(cache=True)
 def _quad_boxes(X, quads, margin):
     nq = quads.shape[0]
     lo = np.empty((nq, 3))
@@ -294,7 +297,7 @@ def _quad_boxes(X, quads, margin):
     return lo, hi, edge_sum / max(nq, 1)
 
 
-@njit
+@njit(cache=True)
 def _fill_bins(lo, hi, origin, cs, dims):
     nq = lo.shape[0]
     nb = dims[0] * dims[1] * dims[2]
@@ -370,7 +373,7 @@ def build_quad_bins(
 # made closest_point_on_quad compile 6 times slower.
 
 
-@njit
+@njit(cache=True)
 def bilinear_weights(xi: float, eta: float) -> tuple[float, float, float, float]:
     """Shape functions ``N_0..N_3`` of the bilinear quad at ``(xi, eta)`` in ``[-1, 1]^2``."""
     return (
@@ -381,7 +384,7 @@ def bilinear_weights(xi: float, eta: float) -> tuple[float, float, float, float]
     )
 
 
-@njit
+@njit(cache=True)
 def bilinear_point(c0, c1, c2, c3, xi: float, eta: float) -> tuple[float, float, float]:
     """``sum_a N_a(xi, eta) c_a`` for the corner values ``c0..c3`` (arrays (3,)).
 
@@ -396,7 +399,7 @@ def bilinear_point(c0, c1, c2, c3, xi: float, eta: float) -> tuple[float, float,
     )
 
 
-@njit
+@njit(cache=True)
 def tangent_xi(x0, x1, x2, x3, eta: float) -> tuple[float, float, float]:
     """Tangent ``x_xi = d x / d xi`` of the quad ``x0..x3`` on the line ``eta`` (any ``xi``)."""
     return (
@@ -406,7 +409,7 @@ def tangent_xi(x0, x1, x2, x3, eta: float) -> tuple[float, float, float]:
     )
 
 
-@njit
+@njit(cache=True)
 def tangent_eta(x0, x1, x2, x3, xi: float) -> tuple[float, float, float]:
     """Tangent ``x_eta = d x / d eta`` of the quad ``x0..x3`` on the line ``xi`` (any ``eta``)."""
     return (
@@ -416,7 +419,7 @@ def tangent_eta(x0, x1, x2, x3, xi: float) -> tuple[float, float, float]:
     )
 
 
-@njit
+@njit(cache=True)
 def _unit_normal(a, b) -> tuple[float, float, float]:
     """``a x b / |a x b|`` for two 3-tuples (the zero vector if they are parallel)."""
     nx = a[1] * b[2] - a[2] * b[1]
@@ -430,13 +433,13 @@ def _unit_normal(a, b) -> tuple[float, float, float]:
     return nx, ny, nz
 
 
-@njit
+@njit(cache=True)
 def _line_parameter(rx: float, ry: float, rz: float, e) -> float:
     """``s`` minimising ``|r - s e|`` (``r`` from the line's origin, ``e`` a 3-tuple)."""
     return (rx * e[0] + ry * e[1] + rz * e[2]) / (e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
 
 
-@njit
+@njit(cache=True)
 def _edge_eta(px: float, py: float, pz: float, x0, x1, x2, x3, xi: float) -> float:
     """``eta`` of the point nearest ``p`` on the straight line ``x(xi, eta)`` (``xi`` fixed).
 
@@ -450,14 +453,14 @@ def _edge_eta(px: float, py: float, pz: float, x0, x1, x2, x3, xi: float) -> flo
     return _line_parameter(px - ox, py - oy, pz - oz, tangent_eta(x0, x1, x2, x3, xi))
 
 
-@njit
+@njit(cache=True)
 def _edge_xi(px: float, py: float, pz: float, x0, x1, x2, x3, eta: float) -> float:
     """``xi`` of the point nearest ``p`` on the straight line ``x(xi, eta)`` (``eta`` fixed)."""
     ox, oy, oz = _edge_origin(x0, x1, x3, x2, eta)  # see _edge_eta
     return _line_parameter(px - ox, py - oy, pz - oz, tangent_xi(x0, x1, x2, x3, eta))
 
 
-@njit
+@njit(cache=True)
 def _edge_origin(a0, a1, b0, b1, s: float) -> tuple[float, float, float]:
     """``(m0 (a0 + a1) + m1 (b0 + b1)) / 2`` with ``m0, m1 = (1 -+ s) / 2``."""
     m0 = 0.5 * (1.0 - s)
@@ -469,7 +472,7 @@ def _edge_origin(a0, a1, b0, b1, s: float) -> tuple[float, float, float]:
     )
 
 
-@njit
+@njit(cache=True)
 def closest_point_on_quad(
     px: float,
     py: float,
@@ -535,7 +538,7 @@ def closest_point_on_quad(
     return xi, eta, cx, cy, cz, nx, ny, nz
 
 
-@njit
+@njit(cache=True)
 def _bin_of(px: float, py: float, pz: float, origin, cs: float, dims) -> int:
     """Index of the bin (of :class:`QuadBins`) holding ``p``, -1 outside the binned box."""
     if px < origin[0] or py < origin[1] or pz < origin[2]:
@@ -552,7 +555,7 @@ def _bin_of(px: float, py: float, pz: float, origin, cs: float, dims) -> int:
     return (bi * dims[1] + bj) * dims[2] + bk
 
 
-@njit
+@njit(cache=True)
 def _node_box_distance2(px: float, py: float, pz: float, x0, x1, x2, x3) -> float:
     """Squared distance from ``p`` to the axis-aligned box of the four nodes (0 inside)."""
     d2 = 0.0
@@ -564,7 +567,7 @@ def _node_box_distance2(px: float, py: float, pz: float, x0, x1, x2, x3) -> floa
     return d2
 
 
-@njit
+@njit(cache=True)
 def _nodes(X, quads, q):
     """The four nodes of quad ``q`` as 3-tuples (values: unlike row views ``X[a]`` they cost no
     reference count, an atomic operation on ``X`` that the threads contend for)."""
@@ -577,7 +580,7 @@ def _nodes(X, quads, q):
     )
 
 
-@njit
+@njit(cache=True)
 def _box_distance2(px: float, py: float, pz: float, X, quads, q, lo, hi) -> float:
     """Squared distance from ``p`` to quad ``q``'s node box, ``inf`` if ``p`` is outside the
     quad's dilated box (the quad is then no candidate)."""
@@ -589,7 +592,7 @@ def _box_distance2(px: float, py: float, pz: float, X, quads, q, lo, hi) -> floa
     return _node_box_distance2(px, py, pz, x0, x1, x2, x3)
 
 
-@njit
+@njit(cache=True)
 def _closest_on(px: float, py: float, pz: float, X, quads, q):
     """``(q, d2, xi, eta, g, nx, ny, nz)`` of quad ``q`` (see :func:`_nearest_quad`)."""
     x0, x1, x2, x3 = _nodes(X, quads, q)
@@ -603,7 +606,7 @@ def _closest_on(px: float, py: float, pz: float, X, quads, q):
 # A plain function called from the parallel loop: inlined into numba's parallel loop body
 # (inline="always", as it was) LLVM optimised it worse, and the contact of a spread lamella
 # (33,000 particles near the wall, R0/24 at 2 ms, in isolation) took 11.8 ms against 8.5 ms.
-@njit
+@njit(cache=True)
 def _nearest_quad(px: float, py: float, pz: float, X, quads, candidates, lo, hi):
     """Nearest closest point to ``p`` over the ``candidates`` whose dilated box holds ``p``.
 
@@ -639,7 +642,7 @@ def _nearest_quad(px: float, py: float, pz: float, X, quads, candidates, lo, hi)
     return best
 
 
-@njit(parallel=True)
+@njit(cache=True, parallel=True)
 def _contact_particles(particles, surface, bins, law, out):
     # One particle per iteration (each owns its outputs): bin, nearest quad, penalty force.
     # Every struct field is bound to a local before the prange loop (see sph._structs).
@@ -697,7 +700,7 @@ def _contact_particles(particles, surface, bins, law, out):
         gap[i] = g
 
 
-@njit
+@njit(cache=True)
 def _scatter_to_nodes(out, quads, n_nodes):
     # -F N_a(xi, eta) on the quad's nodes; serial, in particle order: deterministic, race-free.
     force = out.force_N
@@ -825,7 +828,7 @@ def flat_quad_grid(
     return np.ascontiguousarray(X), np.ascontiguousarray(quads.astype(np.int64))
 
 
-@njit
+@njit(cache=True)
 def _quad_normals(X, quads):
     out = np.empty((quads.shape[0], 3))
     for q in range(quads.shape[0]):

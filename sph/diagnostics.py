@@ -14,10 +14,12 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
+from . import _cache  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
+
 __all__ = ["largest_norm", "momentum", "kinetic_energy"]
 
 
-@njit
+@njit(cache=True)
 def _largest_norm(a):
     best = 0.0
     for i in range(a.shape[0]):
@@ -27,7 +29,7 @@ def _largest_norm(a):
     return math.sqrt(best)
 
 
-@njit
+@njit(cache=True)
 def _momentum(m, v, out):
     out[0] = 0.0
     out[1] = 0.0
@@ -38,7 +40,7 @@ def _momentum(m, v, out):
         out[2] += m[i] * v[i, 2]
 
 
-@njit
+@njit(cache=True)
 def _kinetic_energy(m, v):
     e = 0.0
     for i in range(m.shape[0]):

@@ -20,6 +20,8 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
+from . import _cache  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
+
 __all__ = [
     "TAIT_GAMMA",
     "tait_b",
@@ -34,7 +36,7 @@ __all__ = [
 TAIT_GAMMA: float = 7.0
 
 
-@njit
+@njit(cache=True)
 def tait_b(rho0_kg_m3: float, c0_m_s: float) -> float:
     """Return the Tait stiffness ``B = rho0 c0^2 / gamma`` (Pa).
 
@@ -48,7 +50,7 @@ def tait_b(rho0_kg_m3: float, c0_m_s: float) -> float:
     return rho0_kg_m3 * c0_m_s * c0_m_s / TAIT_GAMMA
 
 
-@njit
+@njit(cache=True)
 def tait_pressure(rho_kg_m3: float, rho0_kg_m3: float, c0_m_s: float) -> float:
     """Return ``p = B ((rho/rho0)^7 - 1)`` (Pa).
 
@@ -66,7 +68,7 @@ def tait_pressure(rho_kg_m3: float, rho0_kg_m3: float, c0_m_s: float) -> float:
     return tait_b(rho0_kg_m3, c0_m_s) * (s7 - 1.0)
 
 
-@njit
+@njit(cache=True)
 def tait_density(p_pa: float, rho0_kg_m3: float, c0_m_s: float) -> float:
     """Invert the Tait equation: ``rho = rho0 (1 + p/B)^(1/7)`` (kg/m^3).
 
@@ -117,7 +119,7 @@ def tait_density_array(
     return rho0_kg_m3 * (1.0 + np.asarray(p_pa, dtype=np.float64) / b) ** (1.0 / TAIT_GAMMA)
 
 
-@njit
+@njit(cache=True)
 def tait_sound_speed(rho_kg_m3: float, rho0_kg_m3: float, c0_m_s: float) -> float:
     """Return the local sound speed ``c = c0 (rho/rho0)^((gamma - 1)/2)`` (m/s).
 

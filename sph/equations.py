@@ -49,7 +49,10 @@ import numpy.typing as npt
 from numba import njit, prange
 from numba.experimental import structref
 
-from . import threads  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
+from . import (
+    _cache,  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
+    threads,  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
+)
 from ._structs import StructType, define_struct
 from .eos import tait_pressure
 from .kernel import (
@@ -204,7 +207,7 @@ class FluidConstants(structref.StructRefProxy):
 define_struct(FluidConstants, _FluidConstantsType, ("h_m", "c0_m_s", "nu_m2_s", "delta", "alpha"))
 
 
-@njit(inline="always")
+@njit(cache=True, inline="always")
 def continuity_pair(
     m_j: float, vxij: float, vyij: float, vzij: float, gx: float, gy: float, gz: float
 ) -> float:
@@ -230,7 +233,7 @@ def continuity_pair(
     return m_j * (vxij * gx + vyij * gy + vzij * gz)
 
 
-@njit(inline="always")
+@njit(cache=True, inline="always")
 def delta_sph_pair(coef: float, rho_i: float, rho_j: float, vol_j: float, f_ij: float) -> float:
     r"""Molteni & Colagrossi (2009) density-diffusion ("delta-SPH") pair term.
 
@@ -263,7 +266,7 @@ def delta_sph_pair(coef: float, rho_i: float, rho_j: float, vol_j: float, f_ij: 
     return coef * (rho_j - rho_i) * (-f_ij) * vol_j
 
 
-@njit(inline="always")
+@njit(cache=True, inline="always")
 def pressure_pair(m_j: float, pr2_i: float, pr2_j: float) -> float:
     r"""Symmetric pressure-gradient factor ``-m_j (p_i/rho_i^2 + p_j/rho_j^2)``.
 
@@ -288,7 +291,7 @@ def pressure_pair(m_j: float, pr2_i: float, pr2_j: float) -> float:
     return -m_j * (pr2_i + pr2_j)
 
 
-@njit(inline="always")
+@njit(cache=True, inline="always")
 def morris_viscosity_pair(
     m_j: float,
     nu_m2_s: float,
@@ -329,7 +332,7 @@ def morris_viscosity_pair(
     return m_j * nu_m2_s * (inv_rho_i + inv_rho_j) * f_ij * r2 / (r2 + eta2)
 
 
-@njit(inline="always")
+@njit(cache=True, inline="always")
 def artificial_viscosity_pair(
     alpha: float,
     c0_m_s: float,
@@ -378,7 +381,7 @@ def artificial_viscosity_pair(
     return -m_j * pi_ij
 
 
-@njit(parallel=True)
+@njit(cache=True, parallel=True)
 def pressures_into(
     rho_kg_m3: npt.NDArray[np.float64],
     rho0_kg_m3: float,
@@ -422,7 +425,7 @@ def pressures(
 # neighbours' factors were read before they were written.
 
 
-@njit(parallel=True)
+@njit(cache=True, parallel=True)
 def continuity_records_into(particles, rec):
     """``rec[k] = (x, y, z, v_x, v_y, v_z, rho, m / rho)`` of every particle.
 
@@ -448,7 +451,7 @@ def continuity_records_into(particles, rec):
         rec[k, 7] = ms[k] / rhos[k]
 
 
-@njit(parallel=True)
+@njit(cache=True, parallel=True)
 def momentum_records_into(particles, ps, rec):
     """``rec[k] = (x, y, z, v_x, v_y, v_z, p / rho^2, 1 / rho)`` of every particle.
 
@@ -478,7 +481,7 @@ def momentum_records_into(particles, ps, rec):
 # took 13.3 ms against 18.5 ms with the body written in the prange loop (docs/performance.md).
 
 
-@njit(error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _continuity_row(k, nbr_k, n_k, rec, pj_k, pf_k, ms, m0, uniform, r2max, inv_h, gconst, coef):
     """``d rho_k/dt`` of particle ``k`` and its number of pairs within ``2h``.
 
@@ -526,7 +529,7 @@ def _continuity_row(k, nbr_k, n_k, rec, pj_k, pf_k, ms, m0, uniform, r2max, inv_
     return s_rho + s_dif, c
 
 
-@njit(parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy")
 def continuity_pass(particles, lists, constants, rec, drho, pairs):
     """Density rate of every particle into ``drho`` (kg/m^3/s), allocation-free.
 
@@ -560,11 +563,11 @@ def continuity_pass(particles, lists, constants, rec, drho, pairs):
         )
 
 
-def _make_momentum_pass(artificial_viscosity: bool, viscous: bool):
-    # The momentum pass with its two optional terms compiled in or out (numba freezes the
+def _make_momentum_row(artificial_viscosity: bool, viscous: bool):
+    # The momentum row with its two optional terms compiled in or out (numba freezes the
     # closure's booleans). At alpha = 0 (what every case runs), in isolation on a noisy
     # machine, the fastest of 21 calls: 15.3-22.1 ms against 16.8-26.0 ms with the branches.
-    @njit(error_model="numpy")
+    @njit(cache=True, error_model="numpy")
     def momentum_row(k, pj_k, pf_k, c, rec, rhos, ms, m0, uniform, constants, eta2, acc):
         # The acceleration of particle k from its c pairs (a function of its own: see the
         # comment above _continuity_row).
@@ -610,7 +613,21 @@ def _make_momentum_pass(artificial_viscosity: bool, viscous: bool):
         acc[k, 1] = s_ay
         acc[k, 2] = s_az
 
-    @njit(parallel=True, error_model="numpy")
+    return momentum_row
+
+
+# The four rows are module globals that the passes call by name, not closure cells: numba's disk
+# cache keys a closure by the pickle of its cells, and a compiled function pickles with a
+# per-process id, so a pass closing over its row would miss the cache in every new process.
+_row_plain = _make_momentum_row(False, False)
+_row_av = _make_momentum_row(True, False)
+_row_visc = _make_momentum_row(False, True)
+_row_all = _make_momentum_row(True, True)
+
+
+def _make_momentum_pass(artificial_viscosity: bool, viscous: bool):
+    # The pass of one row; the branch on the frozen booleans is resolved at compile time.
+    @njit(cache=True, parallel=True, error_model="numpy")
     def momentum_pass(particles, pairs, constants, rec, acc):
         """Fluid acceleration of every particle into ``acc`` (m/s^2), allocation-free.
 
@@ -635,7 +652,14 @@ def _make_momentum_pass(artificial_viscosity: bool, viscous: bool):
         pc = pairs.count
         eta2 = 0.01 * constants.h_m * constants.h_m
         for k in prange(rec.shape[0]):
-            momentum_row(k, pj[k], pf[k], pc[k], rec, rhos, ms, m0, uniform, constants, eta2, acc)
+            if artificial_viscosity and viscous:
+                _row_all(k, pj[k], pf[k], pc[k], rec, rhos, ms, m0, uniform, constants, eta2, acc)
+            elif artificial_viscosity:
+                _row_av(k, pj[k], pf[k], pc[k], rec, rhos, ms, m0, uniform, constants, eta2, acc)
+            elif viscous:
+                _row_visc(k, pj[k], pf[k], pc[k], rec, rhos, ms, m0, uniform, constants, eta2, acc)
+            else:
+                _row_plain(k, pj[k], pf[k], pc[k], rec, rhos, ms, m0, uniform, constants, eta2, acc)
 
     return momentum_pass
 

@@ -40,12 +40,15 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit, prange
 
-from . import threads  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
+from . import (
+    _cache,  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
+    threads,  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
+)
 
 __all__ = ["kick", "drift", "update_density", "add_external_force", "permute"]
 
 
-@njit(parallel=True)
+@njit(cache=True, parallel=True)
 def _axpy3(y, a, x):
     n = y.shape[0]
     for i in prange(n):
@@ -54,7 +57,7 @@ def _axpy3(y, a, x):
         y[i, 2] += a * x[i, 2]
 
 
-@njit(parallel=True)
+@njit(cache=True, parallel=True)
 def _axpy1(y, a, x):
     n = y.shape[0]
     for i in prange(n):
@@ -98,7 +101,7 @@ def update_density(
     _axpy1(rho_kg_m3, float(dt_s), drho_kg_m3_s)
 
 
-@njit(parallel=True)
+@njit(cache=True, parallel=True)
 def _add_external(acc, f, m, with_force, g):
     n = acc.shape[0]
     for i in prange(n):
@@ -128,7 +131,7 @@ def add_external_force(
     _add_external(acc_m_s2, force_N, mass_kg, bool(with_force), float(gravity_m_s2))
 
 
-@njit
+@njit(cache=True)
 def _permute1(a, order, scratch):
     for k in range(order.shape[0]):
         scratch[k] = a[order[k]]
@@ -136,7 +139,7 @@ def _permute1(a, order, scratch):
         a[k] = scratch[k]
 
 
-@njit
+@njit(cache=True)
 def _permute2(a, order, scratch):
     for k in range(order.shape[0]):
         for d in range(a.shape[1]):

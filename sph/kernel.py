@@ -30,6 +30,8 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
+from . import _cache  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
+
 __all__ = [
     "KERNEL_SUPPORT_RADIUS",
     "wendland_c2_normalization",
@@ -47,7 +49,7 @@ __all__ = [
 KERNEL_SUPPORT_RADIUS: float = 2.0
 
 
-@njit
+@njit(cache=True)
 def wendland_c2_normalization(h_m: float) -> float:
     """Return the 3D normalisation constant ``21 / (16 pi h^3)``.
 
@@ -60,7 +62,7 @@ def wendland_c2_normalization(h_m: float) -> float:
     return 21.0 / (16.0 * math.pi * h_m * h_m * h_m)
 
 
-@njit
+@njit(cache=True)
 def wendland_c2(r_m: float, h_m: float) -> float:
     """Evaluate ``W(r, h) = 21/(16 pi h^3) (1 - q/2)^4 (2q + 1)`` for ``q = r/h < 2``.
 
@@ -74,7 +76,7 @@ def wendland_c2(r_m: float, h_m: float) -> float:
     return wendland_c2_scaled(r_m, h_m, wendland_c2_normalization(h_m))
 
 
-@njit
+@njit(cache=True)
 def wendland_c2_scaled(r_m: float, h_m: float, normalization: float) -> float:
     """Evaluate ``normalization (1 - q/2)^4 (2q + 1)``, zero for ``q = r/h >= 2``: the
     polynomial of the 3D kernel and of the 2D one (:mod:`sph.axisymmetric.kernel`).
@@ -95,7 +97,7 @@ def wendland_c2_scaled(r_m: float, h_m: float, normalization: float) -> float:
     return normalization * t2 * t2 * (2.0 * q + 1.0)
 
 
-@njit
+@njit(cache=True)
 def wendland_c2_dwdr(r_m: float, h_m: float) -> float:
     """Evaluate the radial derivative ``dW/dr = -21/(16 pi h^4) 5 q (1 - q/2)^3``.
 
@@ -111,7 +113,7 @@ def wendland_c2_dwdr(r_m: float, h_m: float) -> float:
     return r_m * wendland_c2_gradient_factor(r_m * r_m, h_m)
 
 
-@njit
+@njit(cache=True)
 def wendland_c2_gradient_constant(h_m: float) -> float:
     """Return ``-5 * 21 / (16 pi h^5)``, so that ``F(r) = constant * (1 - q/2)^3``.
 
@@ -126,7 +128,7 @@ def wendland_c2_gradient_constant(h_m: float) -> float:
     return -5.0 * wendland_c2_normalization(h_m) / (h_m * h_m)
 
 
-@njit(inline="always")
+@njit(cache=True, inline="always")
 def wendland_c2_gradient_factor_hoisted(
     r2_m2: float, inv_h_per_m: float, gradient_constant_per_m5: float
 ) -> float:
@@ -148,7 +150,7 @@ def wendland_c2_gradient_factor_hoisted(
     return gradient_constant_per_m5 * t * t * t
 
 
-@njit
+@njit(cache=True)
 def wendland_c2_gradient_factor(r2_m2: float, h_m: float) -> float:
     """Return ``F(r) = (dW/dr) / r = -21/(16 pi h^5) 5 (1 - q/2)^3`` (finite at ``r = 0``).
 
@@ -166,7 +168,7 @@ def wendland_c2_gradient_factor(r2_m2: float, h_m: float) -> float:
     return wendland_c2_gradient_factor_hoisted(r2_m2, 1.0 / h_m, wendland_c2_gradient_constant(h_m))
 
 
-@njit
+@njit(cache=True)
 def wendland_c2_gradient(
     dx_m: float, dy_m: float, dz_m: float, h_m: float
 ) -> tuple[float, float, float]:

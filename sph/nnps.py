@@ -42,7 +42,10 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit, prange
 
-from . import threads  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
+from . import (
+    _cache,  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
+    threads,  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
+)
 
 __all__ = [
     "VerletLists",
@@ -75,7 +78,7 @@ class CellList:
     cell_ijk: npt.NDArray[np.int64]
 
 
-@njit
+@njit(cache=True)
 def _build(x_m, cell_size_m, max_cells):
     n = x_m.shape[0]
     lo = np.empty(3)
@@ -234,7 +237,7 @@ def brute_force_neighbours(
     return [np.flatnonzero(row < radius_m * radius_m) for row in d2]
 
 
-@njit(error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _fill_list(k, xs, cell_start, cell_ijk, dims, reach, r2max, nbr_k):
     # The list of point k into nbr_k; returns its length (see _fill_columns).
     last = nbr_k.shape[0] - 1
@@ -259,7 +262,7 @@ def _fill_list(k, xs, cell_start, cell_ijk, dims, reach, r2max, nbr_k):
     return cnt
 
 
-@njit(parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy")
 def _fill_columns(xs, cell_start, cell_ijk, dims, reach, radius_m, nbr, count):
     # The cells of one (a, b) column are consecutive in the sorted order (z is the fastest
     # cell index), so each column's 2 reach + 1 cells are one contiguous range. (Trimming each
@@ -277,7 +280,7 @@ def _fill_columns(xs, cell_start, cell_ijk, dims, reach, radius_m, nbr, count):
         count[k] = _fill_list(k, xs, cell_start, cell_ijk, dims, reach, r2max, nbr[k])
 
 
-@njit
+@njit(cache=True)
 def _displacements(x_m, x_build_m, out):
     # |x - x_build| of every point, and the sum of the two largest (serial).
     first = 0.0
@@ -297,7 +300,7 @@ def _displacements(x_m, x_build_m, out):
     return first + second
 
 
-@njit
+@njit(cache=True)
 def _count_within(x_m, i, r2, start, stop, order, is_fast, fast):
     # Points order[start:stop] (order = None: start..stop) other than i, fast or slow as
     # ``fast`` says, closer than r.
@@ -314,7 +317,7 @@ def _count_within(x_m, i, r2, start, stop, order, is_fast, fast):
     return n
 
 
-@njit
+@njit(cache=True)
 def _count_in_cells(x_m, i, r2, grid, reach, order, is_fast, fast):
     # Points within r of x_i among the cells of ``grid`` within ``reach`` of x_i's cell.
     origin, cs, dims, cell_start = grid
@@ -335,7 +338,7 @@ def _count_in_cells(x_m, i, r2, grid, reach, order, is_fast, fast):
     return n
 
 
-@njit(parallel=True)
+@njit(cache=True, parallel=True)
 def _fast_lists_complete(x_m, fast, is_fast, nbr, count, grid, reach, fast_grid, r_int):
     # For every fast point i: the points now within r_int of it, counted through the cells
     # (slow points by the build's cells: they are within r_int + skin/2 of x_i at their build
@@ -362,7 +365,7 @@ def _fast_lists_complete(x_m, fast, is_fast, nbr, count, grid, reach, fast_grid,
     return ok.all()
 
 
-@njit
+@njit(cache=True)
 def _gather_rows(x_m, order, out):
     for k in range(order.shape[0]):
         i = order[k]

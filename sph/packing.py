@@ -47,7 +47,10 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit, prange
 
-from . import threads  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
+from . import (
+    _cache,  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
+    threads,  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
+)
 from .kernel import KERNEL_SUPPORT_RADIUS, wendland_c2_gradient_constant
 from .kernel import wendland_c2_gradient_factor_hoisted as _grad_factor
 from .nnps import VerletLists
@@ -119,7 +122,7 @@ def fibonacci_shells(n_shells: int, first_shell: int = 1) -> npt.NDArray[np.floa
     return np.ascontiguousarray(np.concatenate(parts))
 
 
-@njit(parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy")
 def _shift(x, movable, nbr, count, h, beta, max_shift, out):
     # out_i = -beta h^2 sum_j V grad_i W_ij (V = 1: lengths in units of dx), capped.
     n = x.shape[0]

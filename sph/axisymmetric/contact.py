@@ -40,6 +40,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit, prange
 
+from .. import _cache  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
 from ..contact import ContactLaw, ContactResult
 
 __all__ = ["flat_wall_line", "compute_segment_contact"]
@@ -58,7 +59,7 @@ def flat_wall_line(extent_m: float, spacing_m: float, z_m: float = 0.0) -> npt.N
     return np.ascontiguousarray(np.column_stack([r, np.full(r.size, float(z_m))]))
 
 
-@njit(inline="always")
+@njit(cache=True, inline="always")
 def _closest_on_segment(pr, pz, X, a):
     # (s, squared distance) of the closest point on segment a (nodes a, a + 1).
     tr = X[a + 1, 0] - X[a, 0]
@@ -71,7 +72,7 @@ def _closest_on_segment(pr, pz, X, a):
     return s, (pr - cr) * (pr - cr) + (pz - cz) * (pz - cz)
 
 
-@njit(error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _contact_one(pr, pz, vr, vz, X, V, w, d_c, depth, k, c_n):
     # Force magnitude, segment, s and gap of one ring (segment -1 = no contact).
     ns = X.shape[0] - 1
@@ -101,7 +102,7 @@ def _contact_one(pr, pz, vr, vz, X, V, w, d_c, depth, k, c_n):
     return w * max(0.0, k * (d_c - g) - c_n * vn), a, s, g, nr, nz
 
 
-@njit(parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy")
 def _contact_rings(x, v, mass, m_ref, X, V, d_c, depth, k, c_n, force, seg, s_out, gap):
     for i in prange(x.shape[0]):
         f, a, s, g, nr, nz = _contact_one(
@@ -115,7 +116,7 @@ def _contact_rings(x, v, mass, m_ref, X, V, d_c, depth, k, c_n, force, seg, s_ou
         gap[i] = g
 
 
-@njit
+@njit(cache=True)
 def _scatter(force, seg, s_out, n_nodes):
     # Serial, in particle order: deterministic nodal forces.
     nodal = np.zeros((n_nodes, 3))

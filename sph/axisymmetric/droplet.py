@@ -50,6 +50,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit, prange
 
+from .. import _cache  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
 from ..droplet import ParticleSet
 from ..kernel import KERNEL_SUPPORT_RADIUS
 from ..nnps import VerletLists
@@ -85,7 +86,7 @@ def semicircle_arcs(n_arcs: int) -> tuple[npt.NDArray[np.float64], npt.NDArray[n
     return np.concatenate(pts), np.concatenate(areas)
 
 
-@njit(parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy")
 def _shift(x, movable, nbr, count, h, beta, max_shift, out):
     # out_k = -beta h^2 sum_j grad_k W_kj over the neighbours and the mirrors (A = 1: lengths
     # in dx), capped at max_shift; zero for the frozen ghosts.

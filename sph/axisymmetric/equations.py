@@ -94,6 +94,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit, prange
 
+from .. import _cache  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
 from .kernel import wendland_c2_2d_gradient_constant, wendland_c2_2d_gradient_factor
 
 __all__ = [
@@ -130,7 +131,7 @@ class AxisymmetricConstants:
         return (self.h_m, self.c0_m_s, self.nu_m2_s, self.delta, self.alpha)
 
 
-@njit(inline="always")
+@njit(cache=True, inline="always")
 def _list_entry(t, nbr_i, n_i, i, hi, hs):
     # Entry t of i's list (t == n_i: i itself, for its own mirror), the pair's h_ij =
     # (h_i + h_j) / 2 and (2 h_ij)^2.
@@ -139,7 +140,7 @@ def _list_entry(t, nbr_i, n_i, i, hi, hs):
     return j, h, 4.0 * h * h
 
 
-@njit(inline="always")
+@njit(cache=True, inline="always")
 def _pair_offsets(mirror, ri, zi, vri, vzi, x, v, j):
     # (dr, dz, dv_r, dv_z, |x_ij|^2) of the real pair i-j (mirror == 0) or of the pair i-j'
     # with the mirror j' at (-r_j, z_j), velocity (-v_rj, v_zj).
@@ -154,7 +155,7 @@ def _pair_offsets(mirror, ri, zi, vri, vzi, x, v, j):
     return dr, dz, dvr, dvz, dr * dr + dz * dz
 
 
-@njit(error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _continuity_row(i, nbr_i, n_i, x, v, rho, m, hs, c0, delta):
     # d rho_i / dt over the list of i and its own mirror (t == n_i): real pair, then mirror;
     # each pair with the kernel of h_ij = (h_i + h_j) / 2.
@@ -186,13 +187,13 @@ def _continuity_row(i, nbr_i, n_i, x, v, rho, m, hs, c0, delta):
     return s_rho - rhoi * vri / ri + coef * (2.0 * s_dif + s_grad / ri)
 
 
-@njit(parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy")
 def _continuity_pass(x, v, rho, m, nbr, count, hs, c0, delta, drho):
     for i in prange(x.shape[0]):
         drho[i] = _continuity_row(i, nbr[i], count[i], x, v, rho, m, hs, c0, delta)
 
 
-@njit(parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy")
 def _smoothing_lengths(x, rho, m, ratio, h_max, out):
     for i in prange(x.shape[0]):
         area = m[i] / (TWO_PI * x[i, 0] * rho[i])
@@ -251,7 +252,7 @@ def continuity_rates_into(
     _continuity_pass(x_m, v_m_s, rho_kg_m3, mass_kg, nbr, count, h_m, c.c0_m_s, c.delta, out)
 
 
-@njit(inline="always")
+@njit(cache=True, inline="always")
 def _pair_acceleration(mu_j, pr_i, wpr_j, visc, av, f, dr, dz, dvr, dvz):
     # (a_r, a_z) of one real or mirror pair: pressure (wpr_j = (r_j / r_i) P_j), viscosity
     # (visc multiplies v_ij), artificial viscosity (av multiplies grad W: -m_j Pi_ij /
@@ -261,7 +262,7 @@ def _pair_acceleration(mu_j, pr_i, wpr_j, visc, av, f, dr, dz, dvr, dvz):
     return fp * f * dr + fv * dvr, fp * f * dz + fv * dvz
 
 
-@njit(error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _momentum_row(i, nbr_i, n_i, x, v, rho, p, m, hs, c0, nu, alpha):
     # The acceleration of particle i over its list and its own mirror (t == n_i). One
     # function for the real and the mirror pair of each entry: the two differ only in the
@@ -306,7 +307,7 @@ def _momentum_row(i, nbr_i, n_i, x, v, rho, p, m, hs, c0, nu, alpha):
     return s_ar + pr_i * s_hoop / ri - nu * vri / (ri * ri), s_az
 
 
-@njit(parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy")
 def _momentum_pass(x, v, rho, p, m, nbr, count, hs, c0, nu, alpha, acc):
     for i in prange(x.shape[0]):
         ar, az = _momentum_row(i, nbr[i], count[i], x, v, rho, p, m, hs, c0, nu, alpha)
@@ -348,7 +349,7 @@ def momentum_rates_into(
     )  # fmt: skip
 
 
-@njit
+@njit(cache=True)
 def _reflect(x, v):
     n = 0
     for i in range(x.shape[0]):

@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
+from .. import _cache  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
 from ..kernel import wendland_c2_scaled
 
 __all__ = [
@@ -33,7 +34,7 @@ __all__ = [
 ]
 
 
-@njit
+@njit(cache=True)
 def wendland_c2_2d_normalization(h_m: float) -> float:
     """Return the 2D normalisation ``7 / (4 pi h^2)`` (1/m^2).
 
@@ -43,7 +44,7 @@ def wendland_c2_2d_normalization(h_m: float) -> float:
     return 7.0 / (4.0 * math.pi * h_m * h_m)
 
 
-@njit
+@njit(cache=True)
 def wendland_c2_2d(r_m: float, h_m: float) -> float:
     """Evaluate ``W = 7/(4 pi h^2) (1 - q/2)^4 (2q + 1)`` (1/m^2), zero for ``r >= 2h``.
 
@@ -54,7 +55,7 @@ def wendland_c2_2d(r_m: float, h_m: float) -> float:
     return wendland_c2_scaled(r_m, h_m, wendland_c2_2d_normalization(h_m))
 
 
-@njit
+@njit(cache=True)
 def wendland_c2_2d_gradient_constant(h_m: float) -> float:
     """Return ``-5 * 7 / (4 pi h^4)``, so that ``F = constant (1 - q/2)^3`` (1/m^4).
 
@@ -64,7 +65,7 @@ def wendland_c2_2d_gradient_constant(h_m: float) -> float:
     return -5.0 * wendland_c2_2d_normalization(h_m) / (h_m * h_m)
 
 
-@njit(inline="always")
+@njit(cache=True, inline="always")
 def wendland_c2_2d_gradient_factor(r2_m2: float, inv_h_per_m: float, constant: float) -> float:
     """Return ``F = (dW/dr) / r`` inside the support (the caller checks ``r^2 < 4 h^2``).
 
