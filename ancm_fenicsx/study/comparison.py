@@ -80,6 +80,13 @@ def errors_against(r: RunResult, ref: RunResult, radius_m: float = 1.0e-3) -> di
     return {"peak_force_error": (f - f_ref) / f_ref if f_ref else float("nan"), **l2}
 
 
+def _largest_depression(history: dict, radius_m: float, window_s: float) -> float:
+    """The largest depression [m] at ``radius_m`` of the history, or of its ``window_s``
+    moving average (0: the history itself)."""
+    t, u = history["time"], probe_series(history, radius_m)
+    return max_depression(t, moving_average(t, u, window_s) if window_s else u)[0]
+
+
 def droplet_agreement(
     history: dict, reference: dict, radii_m: Sequence[float] = (0.5e-3, 1.0e-3)
 ) -> dict[str, float]:
@@ -89,7 +96,9 @@ def droplet_agreement(
     Returns the relative errors of the 0.1 ms-averaged peak of the contact force
     (``force/applied``; ``peak_force_error``, and the shift of its time ``peak_time_shift_s``),
     of the largest depression at each of ``radii_m`` (``depression_error_r<mm>mm``, e.g.
-    ``depression_error_r0.5mm``), and the relative L2 errors of the r = 1 mm history, raw and
+    ``depression_error_r0.5mm``) and of the largest of its 0.1 ms moving average (the same
+    with ``_averaged``: the response slower than the particle scale and the face grid's shear
+    mode, docs/axisymmetric.md), and the relative L2 errors of the r = 1 mm history, raw and
     0.1 ms-averaged, as :func:`errors_against`. Times are since
     first contact; the arguments are :func:`~ancm_fenicsx.io.results.load_history`
     dictionaries (a reference may hold only ``time``, ``force/applied``, ``probes/*`` and the
@@ -103,9 +112,9 @@ def droplet_agreement(
     out["peak_force_error"] = (peaks[0][0] - peaks[1][0]) / peaks[1][0]
     out["peak_time_shift_s"] = peaks[0][1] - peaks[1][1]
     for radius in radii_m:
-        dep, dep_ref = (max_depression(h["time"], probe_series(h, radius))[0]
-                        for h in (history, reference))  # fmt: skip
-        out[f"depression_error_r{radius * 1e3:g}mm"] = (dep - dep_ref) / dep_ref
+        for suffix, window in (("", 0.0), ("_averaged", FORCE_WINDOW_S)):
+            dep, dep_ref = (_largest_depression(h, radius, window) for h in (history, reference))
+            out[f"depression_error_r{radius * 1e3:g}mm{suffix}"] = (dep - dep_ref) / dep_ref
     series = [(time_since_contact_s(h), probe_series(h, 1.0e-3)) for h in (history, reference)]
     out.update(_l2_errors(*series[0], *series[1]))
     return out

@@ -2,8 +2,8 @@
 ``[substrate] geometry = "axisymmetric"``).
 
 Runs of case 1 at R0/8 on a coarse cylinder to 0.3 ms (the droplet's first contact and the
-force's rise; the ring droplet is used well before its known lamella failure near 1.9 ms at
-R0/24, docs/sph_axisymmetric.md).
+force's rise). The comparison with the 3D coupled droplet on the paper's mesh is in
+``test_sph_axisymmetric_vs_3d.py``.
 """
 
 from __future__ import annotations
