@@ -32,7 +32,32 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 CASE = REPO / "cases" / "case1.toml"
 
-__all__ = ["load_or_run", "run_one"]
+#: the published anchors of the rigid-wall peak, F1 / (rho U0^2 D0^2) at t1 U0 / D0
+#: (Sanjay et al., JFM 2025: DNS at Oh = 0.0025, the experiments' mean at Oh = 0.0026)
+ANCHORS = {"DNS, Oh = 0.0025": (0.815, 0.167), "experiments, Oh = 0.0026": (0.833, 0.209)}
+#: the early-rise check times [s since contact] and the fitting window of the rise [s]
+WAGNER_TIMES_S = (25e-6, 75e-6)
+FIT_WINDOW_S = (0.0, 75e-6)
+#: the impulse's fixed times [s since contact] (those beyond a run's end are left out)
+IMPULSE_TIMES_S = (0.1e-3, 0.25e-3, 0.5e-3, 0.8e-3, 3.0e-3)
+#: the ringing's window [s since contact]: after the first rise, inside the shortest run
+RINGING_WINDOW_S = (0.1e-3, 0.45e-3)
+#: spacings R0/n and end times [s] of ``convergence``; spacing and sound speeds of ``sound-speed``
+SPACINGS = (24, 48, 96, 128)
+END_TIMES_S = (3e-3, 3e-3, 0.8e-3, 0.5e-3)
+SWEEP_SPACING = 64
+SWEEP_C0_M_S = (40.0, 80.0, 160.0)
+SWEEP_END_TIME_S = 0.5e-3
+
+__all__ = [
+    "ANCHORS",
+    "analyse",
+    "convergence",
+    "load_or_run",
+    "markdown_table",
+    "run_one",
+    "sound_speed",
+]
 
 
 def run_one(n: int, c0_m_s: float | None, end_time_s: float, path: Path) -> dict:
@@ -84,6 +109,188 @@ def load_or_run(
         return z["time_s"], z["force_N"], meta
 
 
+def analyse(t_s: np.ndarray, force_N: np.ndarray, meta: dict) -> dict[str, float]:
+    """The metrics of one run (module docstring); times since contact, scaled by ``D0/U0``
+    where so named, forces by ``rho U0^2 D0^2``."""
+    from ancm_fenicsx.io.results import peak_force
+    from sph.axisymmetric import impact_analysis as ia
+
+    rho, u0, r0 = meta["density_kg_m3"], meta["speed_m_s"], meta["radius_m"]
+    t = t_s - meta["impact_time_s"]
+    scale_N, tau_s = rho * u0**2 * (2 * r0) ** 2, 2 * r0 / u0
+    avg_N, avg_t = peak_force(t, force_N, smoothed=True)
+    raw_N, raw_t = peak_force(t, force_N, smoothed=False)
+    early = ia.impulse_at(t, force_N, WAGNER_TIMES_S)
+    early /= ia.wagner_impulse_N_s(WAGNER_TIMES_S, rho, u0, r0)
+    a_w = ia.wagner_coefficient(rho, u0, r0)
+    fit = ia.fit_square_root_rise(t, force_N, *FIT_WINDOW_S)
+    fit2 = ia.fit_square_root_rise(t, force_N, *FIT_WINDOW_S, method="force_squared")
+    ring = ia.ringing(t, force_N, *RINGING_WINDOW_S)
+    mach = ia.contact_line_mach(WAGNER_TIMES_S, r0, u0, meta["c0_m_s"])
+    out = {
+        "peak_force_avg_N": avg_N, "peak_force_avg_time_ms": 1e3 * avg_t,
+        "F1_avg": avg_N / scale_N, "t1_avg": avg_t / tau_s,
+        "peak_force_raw_N": raw_N, "peak_force_raw_time_ms": 1e3 * raw_t,
+        "F1_raw": raw_N / scale_N, "t1_raw": raw_t / tau_s, "raw_over_avg_peak": raw_N / avg_N,
+        "impulse_over_wagner_25us": early[0], "impulse_over_wagner_75us": early[1],
+        "fit_coefficient_over_wagner": fit.coefficient / a_w,
+        "fit_time_shift_us": 1e6 * fit.time_shift_s,
+        "fit_F2_coefficient_over_wagner": fit2.coefficient / a_w,
+        "fit_F2_time_shift_us": 1e6 * fit2.time_shift_s,
+        "ringing_frequency_kHz": 1e-3 * ring.frequency_Hz,
+        "ringing_amplitude_over_avg_peak": ring.amplitude_N / avg_N,
+        "fast_rms_over_avg_peak": ring.rms_N / avg_N,
+        "contact_line_mach_25us": float(mach[0]), "contact_line_mach_75us": float(mach[1]),
+    }  # fmt: skip
+    momentum = meta["mass_kg"] * u0
+    for at in IMPULSE_TIMES_S:
+        if at <= t[-1]:
+            out[f"impulse_{1e3 * at:g}ms_over_mU0"] = (
+                float(ia.impulse_at(t, force_N, at)[0]) / momentum
+            )
+    return out
+
+
+def markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    """A markdown table of already formatted cells."""
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows]) + "\n"
+
+
+def _fmt(v: object) -> str:
+    return "-" if v is None or (isinstance(v, float) and not np.isfinite(v)) else f"{v:.4g}"
+
+
+def _run_rows(runs: list[dict], label_key: str) -> str:
+    """The per-run table: one column per run, one row per metric (and the run's cost)."""
+    keys = list(dict.fromkeys(k for r in runs for k in r["metrics"]))
+    header = ["metric"] + [r["label"] for r in runs]
+    rows = [[k] + [_fmt(r["metrics"].get(k)) for r in runs] for k in keys]
+    for k in ("n_particles", "n_steps", "wall_time_s", "end_time_s"):
+        rows.append([k] + [_fmt(float(r["meta"][k])) for r in runs])
+    return markdown_table(header, rows)
+
+
+def _convergence_rows(table: dict[str, dict]) -> str:
+    """Observed order, Richardson value and GCI of the three finest spacings, per metric."""
+    header = ["metric", "R0/dx (finest first)", "values", "kind", "p", "Richardson", "GCI_fine"]
+    rows = []
+    for k, e in table.items():
+        if "kind" not in e:
+            continue
+        n = ", ".join(f"{1.5e-3 / h:.0f}" for h in e["dx_m"][:3])
+        vals = ", ".join(_fmt(v) for v in e["values"][:3])
+        gci = f"{100 * e['gci_fine']:.2g} %" if np.isfinite(e["gci_fine"]) else "-"
+        half = (max(e["values"][:3]) - min(e["values"][:3])) / 2 / abs(e["values"][0])
+        kind = e["kind"] if e["kind"] != "oscillatory" else f"oscillatory (half range {half:.1%})"
+        rows.append([k, n, vals, kind, _fmt(e["order"]), _fmt(e["extrapolated"]), gci])
+    return markdown_table(header, rows)
+
+
+def _runs(runs_dir: Path, plan: list[tuple[int, float | None, float]]) -> list[dict]:
+    """Run (or reuse) and analyse every ``(n, c0, end)`` of ``plan``."""
+    out = []
+    for n, c0, end in plan:
+        t, f, meta = load_or_run(runs_dir, n, c0, end)
+        out.append({"t_s": t, "force_N": f, "meta": meta, "metrics": analyse(t, f, meta)})
+    return out
+
+
+def convergence(runs_dir: Path, out: Path, spacings=SPACINGS, end_times_s=END_TIMES_S) -> dict:
+    """The convergence study: runs, tables, ``convergence.json``, ``convergence.md``, figure."""
+    from ancm_fenicsx.study.convergence import convergence_table
+
+    runs = _runs(runs_dir, [(n, None, e) for n, e in zip(spacings, end_times_s, strict=True)])
+    for r in runs:
+        r["label"] = f"R0/{r['meta']['n']}"
+    common = set.intersection(*(set(r["metrics"]) for r in runs))
+    keys = [k for k in runs[0]["metrics"] if k in common and not k.startswith("contact_line")]
+    table = convergence_table(
+        [r["meta"]["dx_m"] for r in runs], [{k: r["metrics"][k] for k in keys} for r in runs],
+        size_key="dx_m",
+    )  # fmt: skip
+    text = "## Per spacing\n\n" + _run_rows(runs, "n") + "\n## Three finest spacings\n\n"
+    text += _convergence_rows(table) + "\n## Anchors\n\n" + _anchor_rows(table)
+    _write(out, "convergence", runs, {"convergence": table}, text)
+    _figure(runs, out / "convergence.png", "rigid wall, case 1, c0 = 20 U0")
+    return table
+
+
+def _anchor_rows(table: dict[str, dict]) -> str:
+    """The converged (or finest) raw and averaged peak against the published anchors."""
+    rows = []
+    for which in ("raw", "avg"):
+        ef, et = table[f"F1_{which}"], table[f"t1_{which}"]
+        f1 = ef.get("extrapolated") if ef.get("kind") == "monotonic" else ef["values"][0]
+        t1 = et.get("extrapolated") if et.get("kind") == "monotonic" else et["values"][0]
+        for name, (fa, ta) in ANCHORS.items():
+            diff = [f"{100 * (f1 / fa - 1):+.1f} %", f"{100 * (t1 / ta - 1):+.1f} %"]
+            rows.append([which, _fmt(f1), _fmt(t1), name, f"{fa}", f"{ta}", *diff])
+    header = ["peak", "F1 (SPH)", "t1 U0/D0 (SPH)", "anchor", "F1", "t1", "F1 diff", "t1 diff"]
+    return markdown_table(header, rows)
+
+
+def sound_speed(runs_dir: Path, out: Path, n: int = SWEEP_SPACING, c0s=SWEEP_C0_M_S) -> list:
+    """The sound-speed sweep: runs, ``sound-speed.json``, ``sound-speed.md``, figure."""
+    runs = _runs(runs_dir, [(n, c0, SWEEP_END_TIME_S) for c0 in c0s])
+    for r in runs:
+        u0, r0 = r["meta"]["speed_m_s"], r["meta"]["radius_m"]
+        r["label"] = f"c0 = {r['meta']['c0_m_s'] / u0:g} U0"
+        r["metrics"]["acoustic_frequency_c0_over_4R0_kHz"] = 1e-3 * r["meta"]["c0_m_s"] / (4 * r0)
+    text = f"## R0/{n}, rigid wall\n\n" + _run_rows(runs, "c0")
+    _write(out, "sound-speed", runs, {}, text)
+    _figure(runs, out / "sound-speed.png", f"rigid wall, case 1, R0/{n}")
+    return [r["metrics"] for r in runs]
+
+
+def _write(out: Path, name: str, runs: list[dict], extra: dict, text: str) -> None:
+    """``NAME.json`` (metrics and metadata per run, and ``extra``) and ``NAME.md``."""
+    out.mkdir(parents=True, exist_ok=True)
+    data = {"runs": [{"meta": r["meta"], "metrics": r["metrics"]} for r in runs], **extra}
+    (out / f"{name}.json").write_text(json.dumps(data, indent=2, default=float) + "\n")
+    (out / f"{name}.md").write_text(text)
+    print(text)
+
+
+def _figure(runs: list[dict], path: Path, title: str) -> None:
+    """Force histories (raw, 0.1 ms-averaged, Wagner, anchors) and the early impulse's ratio to
+    Wagner's, in units of ``rho U0^2 D0^2`` and ``D0/U0``."""
+    from ancm_fenicsx.plots.style import pyplot, save
+    from sph.axisymmetric import impact_analysis as ia
+    from sph.impact import FORCE_WINDOW_S, moving_average, wagner_force_N
+
+    plt = pyplot()
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 3.8))
+    m = runs[0]["meta"]
+    rho, u0, r0 = m["density_kg_m3"], m["speed_m_s"], m["radius_m"]
+    scale, tau = rho * u0**2 * (2 * r0) ** 2, 2 * r0 / u0
+    for r in runs:
+        t = r["t_s"] - r["meta"]["impact_time_s"]
+        (line,) = ax.plot(t / tau, moving_average(t, r["force_N"], FORCE_WINDOW_S) / scale,
+                          lw=1.3, label=r["label"])  # fmt: skip
+        ax.plot(t / tau, r["force_N"] / scale, lw=0.4, alpha=0.35, color=line.get_color())
+        early = (t > 1e-6) & (t < 0.2e-3)
+        ratio = ia.impulse_at(t, r["force_N"], t[early]) / ia.wagner_impulse_N_s(
+            t[early], rho, u0, r0
+        )
+        ax2.plot(1e6 * t[early], ratio, color=line.get_color(), label=r["label"])
+    tw = np.linspace(0, 0.12 * tau, 100)
+    ax.plot(tw / tau, wagner_force_N(tw, rho, u0, r0) / scale, "k:", label="Wagner")
+    for (name, (fa, ta)), mk in zip(ANCHORS.items(), "so", strict=True):
+        ax.plot([ta], [fa], mk, color="k", mfc="none", label=name)
+    ax.set(xlim=(0, 0.5), ylim=(0, 1.3), xlabel="t U0 / D0", ylabel="F / (rho U0^2 D0^2)")
+    ax.set_title(f"{title}: raw (thin) and 0.1 ms-averaged")
+    for at in WAGNER_TIMES_S:
+        ax2.axvline(1e6 * at, color="0.5", lw=0.8, ls="--")
+    ax2.axhline(1.0, color="k", lw=0.8, ls=":")
+    ax2.set(xlabel="t since contact [us]", ylabel="impulse / Wagner's", ylim=(0.4, 1.3))
+    ax2.set_title("early impulse against Wagner's (2/3) a_W t^(3/2)")
+    ax.legend(fontsize=7)
+    ax2.legend(fontsize=7)
+    fig.tight_layout()
+    save(fig, path)
+
+
 def main(argv: list[str] | None = None) -> int:
     """The command line (module docstring)."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -93,9 +300,20 @@ def main(argv: list[str] | None = None) -> int:
     one.add_argument("--c0", type=float, default=None, help="sound speed [m/s]")
     one.add_argument("--end-time-s", type=float, required=True)
     one.add_argument("--runs", type=Path, default=REPO / "results" / "rigid-axi")
+    for name in ("convergence", "sound-speed"):
+        c = sub.add_parser(name, help=f"the {name} study")
+        c.add_argument("--runs", type=Path, default=REPO / "results" / "rigid-axi")
+        c.add_argument("--out", type=Path, default=REPO / "docs/figures/rigid-axisymmetric")
+    c = sub.choices["convergence"]
+    c.add_argument("--spacings", type=int, nargs="+", default=list(SPACINGS), help="R0 / dx")
+    c.add_argument("--end-times-s", type=float, nargs="+", default=list(END_TIMES_S))
     args = p.parse_args(argv)
     if args.command == "run":
         load_or_run(args.runs, args.n, args.c0, args.end_time_s)
+    elif args.command == "convergence":
+        convergence(args.runs, args.out, args.spacings, args.end_times_s)
+    else:
+        sound_speed(args.runs, args.out)
     return 0
 
 
