@@ -39,15 +39,15 @@ ANCHORS = {"DNS, Oh = 0.0025": (0.815, 0.167), "experiments, Oh = 0.0026": (0.83
 WAGNER_TIMES_S = (25e-6, 75e-6)
 FIT_WINDOW_S = (0.0, 75e-6)
 #: the impulse's fixed times [s since contact] (those beyond a run's end are left out)
-IMPULSE_TIMES_S = (0.1e-3, 0.25e-3, 0.5e-3, 0.8e-3, 3.0e-3)
+IMPULSE_TIMES_S = (0.1e-3, 0.25e-3, 0.35e-3, 0.8e-3, 3.0e-3)
 #: the ringing's window [s since contact]: after the first rise, inside the shortest run
-RINGING_WINDOW_S = (0.1e-3, 0.45e-3)
+RINGING_WINDOW_S = (0.1e-3, 0.38e-3)
 #: spacings R0/n and end times [s] of ``convergence``; spacing and sound speeds of ``sound-speed``
 SPACINGS = (24, 48, 96, 128)
-END_TIMES_S = (3e-3, 3e-3, 0.8e-3, 0.5e-3)
+END_TIMES_S = (3e-3, 3e-3, 0.8e-3, 0.4e-3)
 SWEEP_SPACING = 64
 SWEEP_C0_M_S = (40.0, 80.0, 160.0)
-SWEEP_END_TIME_S = 0.5e-3
+SWEEP_END_TIME_S = 0.4e-3
 
 __all__ = [
     "ANCHORS",

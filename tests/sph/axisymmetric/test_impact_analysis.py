@@ -86,15 +86,15 @@ def test_impulse_against_closed_form():
 @pytest.mark.parametrize("frequency_Hz", [11e3, 16e3, 22e3, 30e3])
 @pytest.mark.parametrize("phase", [0.3, 1.2])
 def test_ringing_recovers_a_sine(frequency_Hz: float, phase: float):
-    """A slow half-sine of 0.024 N over 1.5 ms plus a sine of 0.002 N, in the sweep's window
-    0.1-0.45 ms (3.9 periods or more): the spectral peak within one frequency bin (1/0.35 ms =
-    2.9 kHz) and the amplitude to 6 % (measured: 2.2 % to 4.9 % low, the energy a window of a
+    """A slow half-sine of 0.024 N over 1.5 ms plus a sine of 0.002 N, in the benchmark's window
+    0.1-0.38 ms (3.1 periods or more): the spectral peak within one frequency bin (1/0.28 ms =
+    3.6 kHz) and the amplitude to 6 % (measured: 0.7 % to 4.1 % low, the energy a window of a
     non-integer number of periods leaks out of the band, and the cubic's share of the sine)."""
     t = _steps(0.6e-3, 0.12e-6, seed=3)
     slow = 0.024 * np.sin(np.pi * np.clip(t, 0, None) / 1.5e-3)
     f = slow + 2e-3 * np.sin(2 * np.pi * frequency_Hz * t + phase)
-    r = ringing(t, f, 0.1e-3, 0.45e-3)
-    assert abs(r.frequency_Hz - frequency_Hz) <= 1 / 0.35e-3
+    r = ringing(t, f, 0.1e-3, 0.38e-3)
+    assert abs(r.frequency_Hz - frequency_Hz) <= 1 / 0.28e-3
     assert r.amplitude_N == pytest.approx(2e-3, rel=0.06)
     assert r.rms_N == pytest.approx(2e-3 / math.sqrt(2), rel=0.06)
 
