@@ -35,6 +35,8 @@ CASE = REPO / "cases" / "case1.toml"
 #: the published anchors of the rigid-wall peak, F1 / (rho U0^2 D0^2) at t1 U0 / D0
 #: (Sanjay et al., JFM 2025: DNS at Oh = 0.0025, the experiments' mean at Oh = 0.0026)
 ANCHORS = {"DNS, Oh = 0.0025": (0.815, 0.167), "experiments, Oh = 0.0026": (0.833, 0.209)}
+#: the half range of an oscillatory metric within which its finest value is its reference
+TOLERANCE = 0.05
 #: the early-rise check times [s since contact] and the fitting window of the rise [s]
 WAGNER_TIMES_S = (25e-6, 75e-6)
 FIT_WINDOW_S = (0.0, 75e-6)
@@ -42,6 +44,9 @@ FIT_WINDOW_S = (0.0, 75e-6)
 IMPULSE_TIMES_S = (0.1e-3, 0.25e-3, 0.35e-3, 0.8e-3, 3.0e-3)
 #: the ringing's window [s since contact]: after the first rise, inside the shortest run
 RINGING_WINDOW_S = (0.1e-3, 0.38e-3)
+#: the 3D droplet's ringing is at 11 kHz = c0 / 3.6 mm at c0 = 40 m/s (docs/sph.md): the band's
+#: centre of the acoustic ringing is c0 / ACOUSTIC_LENGTH_M
+ACOUSTIC_LENGTH_M = 3.6e-3
 #: spacings R0/n and end times [s] of ``convergence``; spacing and sound speeds of ``sound-speed``
 SPACINGS = (24, 48, 96, 128)
 END_TIMES_S = (3e-3, 3e-3, 0.8e-3, 0.4e-3)
@@ -126,6 +131,8 @@ def analyse(t_s: np.ndarray, force_N: np.ndarray, meta: dict) -> dict[str, float
     fit = ia.fit_square_root_rise(t, force_N, *FIT_WINDOW_S)
     fit2 = ia.fit_square_root_rise(t, force_N, *FIT_WINDOW_S, method="force_squared")
     ring = ia.ringing(t, force_N, *RINGING_WINDOW_S)
+    acoustic_Hz = meta["c0_m_s"] / ACOUSTIC_LENGTH_M
+    ring_a = ia.ringing(t, force_N, *RINGING_WINDOW_S, center_Hz=acoustic_Hz)
     mach = ia.contact_line_mach(WAGNER_TIMES_S, r0, u0, meta["c0_m_s"])
     out = {
         "peak_force_avg_N": avg_N, "peak_force_avg_time_ms": 1e3 * avg_t,
@@ -140,6 +147,9 @@ def analyse(t_s: np.ndarray, force_N: np.ndarray, meta: dict) -> dict[str, float
         "ringing_frequency_kHz": 1e-3 * ring.frequency_Hz,
         "ringing_amplitude_over_avg_peak": ring.amplitude_N / avg_N,
         "fast_rms_over_avg_peak": ring.rms_N / avg_N,
+        "acoustic_band_centre_kHz": 1e-3 * acoustic_Hz,
+        "acoustic_band_peak_kHz": 1e-3 * ring_a.frequency_Hz,
+        "acoustic_band_amplitude_over_avg_peak": ring_a.amplitude_N / avg_N,
         "contact_line_mach_25us": float(mach[0]), "contact_line_mach_75us": float(mach[1]),
     }  # fmt: skip
     momentum = meta["mass_kg"] * u0
@@ -218,25 +228,30 @@ def convergence(runs_dir: Path, out: Path, spacings=SPACINGS, end_times_s=END_TI
 
 def _anchor_rows(table: dict[str, dict]) -> str:
     """The converged (or finest) raw and averaged peak against the published anchors."""
+    from ancm_fenicsx.study.convergence import reference_value
+
     rows = []
     for which in ("raw", "avg"):
-        ef, et = table[f"F1_{which}"], table[f"t1_{which}"]
-        f1 = ef.get("extrapolated") if ef.get("kind") == "monotonic" else ef["values"][0]
-        t1 = et.get("extrapolated") if et.get("kind") == "monotonic" else et["values"][0]
+        (f1, bf), (t1, bt) = (_reference(table[f"{k}1_{which}"], reference_value) for k in "Ft")
         for name, (fa, ta) in ANCHORS.items():
             diff = [f"{100 * (f1 / fa - 1):+.1f} %", f"{100 * (t1 / ta - 1):+.1f} %"]
-            rows.append([which, _fmt(f1), _fmt(t1), name, f"{fa}", f"{ta}", *diff])
+            rows.append([which, f"{f1:.4g} ({bf})", f"{t1:.4g} ({bt})", name, f"{fa}", f"{ta}",
+                         *diff])  # fmt: skip
     header = ["peak", "F1 (SPH)", "t1 U0/D0 (SPH)", "anchor", "F1", "t1", "F1 diff", "t1 diff"]
     return markdown_table(header, rows)
+
+
+def _reference(e: dict, reference_value) -> tuple[float, str]:
+    """A metric's converged value and its basis, else the finest value and why."""
+    ref, basis = reference_value(e, TOLERANCE)
+    return (ref, basis) if ref is not None else (e["values"][0], f"finest; {basis}")
 
 
 def sound_speed(runs_dir: Path, out: Path, n: int = SWEEP_SPACING, c0s=SWEEP_C0_M_S) -> list:
     """The sound-speed sweep: runs, ``sound-speed.json``, ``sound-speed.md``, figure."""
     runs = _runs(runs_dir, [(n, c0, SWEEP_END_TIME_S) for c0 in c0s])
     for r in runs:
-        u0, r0 = r["meta"]["speed_m_s"], r["meta"]["radius_m"]
-        r["label"] = f"c0 = {r['meta']['c0_m_s'] / u0:g} U0"
-        r["metrics"]["acoustic_frequency_c0_over_4R0_kHz"] = 1e-3 * r["meta"]["c0_m_s"] / (4 * r0)
+        r["label"] = f"c0 = {r['meta']['c0_m_s'] / r['meta']['speed_m_s']:g} U0"
     text = f"## R0/{n}, rigid wall\n\n" + _run_rows(runs, "c0")
     _write(out, "sound-speed", runs, {}, text)
     _figure(runs, out / "sound-speed.png", f"rigid wall, case 1, R0/{n}")

@@ -177,6 +177,7 @@ def ringing(
     t_max_s: float,
     min_frequency_Hz: float = 4.0e3,
     trend_degree: int = 3,
+    center_Hz: float | None = None,
 ) -> Ringing:
     """The ringing of a force history over ``[t_min_s, t_max_s]`` (module docstring).
 
@@ -192,6 +193,9 @@ def ringing(
         t_min_s, t_max_s: The analysis window (s), inside the record.
         min_frequency_Hz: The lowest frequency searched for the peak (Hz).
         trend_degree: Degree of the polynomial removed as the slow force.
+        center_Hz: The band's centre if given (a frequency expected from the physics, e.g.
+            the droplet's acoustic one); ``frequency_Hz`` is then the spectral peak in the
+            band.
 
     Raises:
         ValueError: fewer than 16 samples in the window.
@@ -207,9 +211,14 @@ def ringing(
     y = y - np.polyval(np.polyfit(x, y, trend_degree), x)
     spec = np.fft.rfft(y)
     freq = np.fft.rfftfreq(n, tu[1] - tu[0])
-    search = freq >= min_frequency_Hz
-    fp = float(freq[search][np.argmax(np.abs(spec[search]))])
+    if center_Hz is None:
+        search = freq >= min_frequency_Hz
+        fp = float(freq[search][np.argmax(np.abs(spec[search]))])
+    else:
+        fp = float(center_Hz)
     band = (freq >= fp / RINGING_BAND_FACTOR) & (freq <= fp * RINGING_BAND_FACTOR)
+    if center_Hz is not None:
+        fp = float(freq[band][np.argmax(np.abs(spec[band]))])
     y_band = np.fft.irfft(np.where(band, spec, 0.0), n)
     amplitude = math.sqrt(2.0) * float(np.sqrt(np.mean(y_band**2)))
     return Ringing(fp, amplitude, float(np.sqrt(np.mean(y**2))))

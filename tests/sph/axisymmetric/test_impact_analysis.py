@@ -97,6 +97,9 @@ def test_ringing_recovers_a_sine(frequency_Hz: float, phase: float):
     assert abs(r.frequency_Hz - frequency_Hz) <= 1 / 0.28e-3
     assert r.amplitude_N == pytest.approx(2e-3, rel=0.06)
     assert r.rms_N == pytest.approx(2e-3 / math.sqrt(2), rel=0.06)
+    centred = ringing(t, f, 0.1e-3, 0.38e-3, center_Hz=1.2 * frequency_Hz)
+    assert centred.frequency_Hz == r.frequency_Hz
+    assert centred.amplitude_N == pytest.approx(2e-3, rel=0.06)
 
 
 def test_contact_line_mach_is_the_wetted_radius_speed():
