@@ -7,16 +7,18 @@
 
 Case 1's droplet (``cases/case1.toml``, its ``[sph]`` parameters) with
 :func:`sph.axisymmetric.rigid.run_rigid_wall_axisymmetric`, wall nodes every ``dx``.
-``convergence`` runs R0/24, 48, 96, 128 (``--spacings``, ``--end-times-s``: one end time per
-spacing) at the case's c0 and reports, per spacing, the 0.1 ms-averaged peak and its time, the
-raw/averaged peak ratio, the impulse since contact at fixed times, the early impulse over
-Wagner's at 25 and 75 us, the F^2-against-t fit (:mod:`sph.axisymmetric.impact_analysis`), and
-for the three finest spacings the observed order, Richardson value and GCI
-(:mod:`ancm_fenicsx.study.convergence`), beside the published anchors. ``sound-speed`` runs one
-spacing (R0/64) at c0 = 20, 40, 80 U0 and adds the ringing amplitude and the contact line's
-Mach number. Each writes ``NAME.json``, ``NAME.md`` and figures into ``--out``; every run's
+``convergence`` runs R0/24 and R0/48 to 3 ms, R0/96 to 0.8 ms and R0/128 to 0.4 ms
+(``--spacings``, ``--end-times-s``: one end time per spacing, since the start) at the case's c0
+(20 U0) and reports, per spacing, the 0.1 ms-averaged and raw peaks and their times (also in
+``rho U0^2 D0^2`` and ``D0/U0``), the raw/averaged peak ratio, the impulse since contact at fixed
+times, the early impulse over Wagner's at 25 and 75 us, the square-root fit of the rise
+(coefficient and time shift), the ringing (:mod:`sph.axisymmetric.impact_analysis`), and for
+the three finest spacings the observed order, Richardson value and GCI
+(:mod:`ancm_fenicsx.study.convergence`), with the peaks against the published anchors.
+``sound-speed`` runs R0/64 to 0.4 ms at c0 = 20, 40, 80 U0 and adds the contact line's Mach
+number. Each writes ``NAME.json``, ``NAME.md`` and ``NAME.png`` into ``--out``; every run's
 history is kept in ``--runs`` (``R0_<n>-c<c0>.npz``) and reused when it reaches the end time
-asked (``run`` makes one of them alone).
+asked (``run`` makes one of them alone). Results and costs: docs/rigid_wall_convergence.md.
 """
 
 from __future__ import annotations
@@ -293,7 +295,10 @@ def _figure(runs: list[dict], path: Path, title: str) -> None:
     ax.plot(tw / tau, wagner_force_N(tw, rho, u0, r0) / scale, "k:", label="Wagner")
     for (name, (fa, ta)), mk in zip(ANCHORS.items(), "so", strict=True):
         ax.plot([ta], [fa], mk, color="k", mfc="none", label=name)
-    ax.set(xlim=(0, 0.5), ylim=(0, 1.3), xlabel="t U0 / D0", ylabel="F / (rho U0^2 D0^2)")
+    t_end = max(r["t_s"][-1] - r["meta"]["impact_time_s"] for r in runs) / tau
+    ax.set(
+        xlim=(0, min(0.5, t_end)), ylim=(0, 1.3), xlabel="t U0 / D0", ylabel="F / (rho U0^2 D0^2)"
+    )
     ax.set_title(f"{title}: raw (thin) and 0.1 ms-averaged")
     for at in WAGNER_TIMES_S:
         ax2.axvline(1e6 * at, color="0.5", lw=0.8, ls="--")
