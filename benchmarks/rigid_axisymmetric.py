@@ -43,7 +43,7 @@ TOLERANCE = 0.05
 WAGNER_TIMES_S = (25e-6, 75e-6)
 FIT_WINDOW_S = (0.0, 75e-6)
 #: the impulse's fixed times [s since contact] (those beyond a run's end are left out)
-IMPULSE_TIMES_S = (0.1e-3, 0.25e-3, 0.35e-3, 0.8e-3, 3.0e-3)
+IMPULSE_TIMES_S = (0.1e-3, 0.25e-3, 0.35e-3, 0.75e-3, 2.95e-3)
 #: the ringing's window [s since contact]: after the first rise, inside the shortest run
 RINGING_WINDOW_S = (0.1e-3, 0.38e-3)
 #: the 3D droplet's ringing is at 11 kHz = c0 / 3.6 mm at c0 = 40 m/s (docs/sph.md): the band's
