@@ -42,6 +42,8 @@ TOLERANCE = 0.05
 #: the early-rise check times [s since contact] and the fitting window of the rise [s]
 WAGNER_TIMES_S = (25e-6, 75e-6)
 FIT_WINDOW_S = (0.0, 75e-6)
+#: successive windows [us since contact] of the fitted coefficient: how the rise bends
+BEND_WINDOWS_US = ((0, 25), (25, 75), (75, 150))
 #: the impulse's fixed times [s since contact] (those beyond a run's end are left out)
 IMPULSE_TIMES_S = (0.1e-3, 0.25e-3, 0.35e-3, 0.75e-3, 2.95e-3)
 #: the ringing's window [s since contact]: after the first rise, inside the shortest run
@@ -154,6 +156,9 @@ def analyse(t_s: np.ndarray, force_N: np.ndarray, meta: dict) -> dict[str, float
         "acoustic_band_amplitude_over_avg_peak": ring_a.amplitude_N / avg_N,
         "contact_line_mach_25us": float(mach[0]), "contact_line_mach_75us": float(mach[1]),
     }  # fmt: skip
+    for lo, hi in BEND_WINDOWS_US:
+        fit_w = ia.fit_square_root_rise(t, force_N, 1e-6 * lo, 1e-6 * hi)
+        out[f"fit_coefficient_{lo}_{hi}us_over_wagner"] = fit_w.coefficient / a_w
     momentum = meta["mass_kg"] * u0
     for at in IMPULSE_TIMES_S:
         if at <= t[-1]:
