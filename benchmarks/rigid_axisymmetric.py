@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -215,22 +216,35 @@ def _runs(runs_dir: Path, plan: list[tuple[int, float | None, float]]) -> list[d
 
 def convergence(runs_dir: Path, out: Path, spacings=SPACINGS, end_times_s=END_TIMES_S) -> dict:
     """The convergence study: runs, tables, ``convergence.json``, ``convergence.md``, figure."""
-    from ancm_fenicsx.study.convergence import convergence_table
 
     runs = _runs(runs_dir, [(n, None, e) for n, e in zip(spacings, end_times_s, strict=True)])
     for r in runs:
         r["label"] = f"R0/{r['meta']['n']}"
     common = set.intersection(*(set(r["metrics"]) for r in runs))
     keys = [k for k in runs[0]["metrics"] if k in common and not k.startswith("contact_line")]
-    table = convergence_table(
-        [r["meta"]["dx_m"] for r in runs], [{k: r["metrics"][k] for k in keys} for r in runs],
-        size_key="dx_m",
-    )  # fmt: skip
+    sizes = [r["meta"]["dx_m"] for r in runs]
+    table = {k: _estimate(sizes, [r["metrics"][k] for r in runs], k) for k in keys}
     text = "## Per spacing\n\n" + _run_rows(runs, "n") + "\n## Three finest spacings\n\n"
     text += _convergence_rows(table) + "\n## Anchors\n\n" + _anchor_rows(table)
     _write(out, "convergence", runs, {"convergence": table}, text)
     _figure(runs, out / "convergence.png", "rigid wall, case 1, c0 = 20 U0")
     return table
+
+
+def _estimate(sizes: list[float], values: list[float], key: str) -> dict:
+    """:func:`~ancm_fenicsx.study.convergence.convergence_table`'s entry of one metric; where
+    Celik's fixed point for the order overflows (unequal ratios, nearly equal differences), the
+    values alone with ``kind`` saying so."""
+    from ancm_fenicsx.study.convergence import convergence_table
+
+    try:
+        return convergence_table(sizes, [{key: v} for v in values], size_key="dx_m")[key]
+    except OverflowError:
+        pairs = sorted(zip(sizes, values, strict=True))
+        nan = math.nan
+        return {"dx_m": [h for h, _ in pairs], "values": [v for _, v in pairs],
+                "kind": "no order (its fixed point overflows)", "order": nan,
+                "extrapolated": nan, "gci_fine": nan}  # fmt: skip
 
 
 def _anchor_rows(table: dict[str, dict]) -> str:
@@ -250,6 +264,9 @@ def _anchor_rows(table: dict[str, dict]) -> str:
 
 def _reference(e: dict, reference_value) -> tuple[float, str]:
     """A metric's converged value and its basis, else the finest value and why."""
+    if str(e.get("kind", "")).startswith("no order"):
+        half = (max(e["values"][:3]) - min(e["values"][:3])) / 2.0 / abs(e["values"][0])
+        return e["values"][0], f"finest; no order, the three finest within +-{half:.1%}"
     ref, basis = reference_value(e, TOLERANCE)
     return (ref, basis) if ref is not None else (e["values"][0], f"finest; {basis}")
 
