@@ -38,7 +38,8 @@ CASE = REPO / "cases" / "case1.toml"
 #: the published anchors of the rigid-wall peak, F1 / (rho U0^2 D0^2) at t1 U0 / D0
 #: (Sanjay et al., JFM 2025: DNS at Oh = 0.0025, the experiments' mean at Oh = 0.0026)
 ANCHORS = {"DNS, Oh = 0.0025": (0.815, 0.167), "experiments, Oh = 0.0026": (0.833, 0.209)}
-#: the half range of an oscillatory metric within which its finest value is its reference
+#: the half range of an oscillatory metric within which its finest value is its reference, and
+#: the GCI above which a Richardson value is not used (the finest is)
 TOLERANCE = 0.05
 #: the early-rise check times [s since contact] and the fitting window of the rise [s]
 WAGNER_TIMES_S = (25e-6, 75e-6)
@@ -267,6 +268,8 @@ def _reference(e: dict, reference_value) -> tuple[float, str]:
     if str(e.get("kind", "")).startswith("no order"):
         half = (max(e["values"][:3]) - min(e["values"][:3])) / 2.0 / abs(e["values"][0])
         return e["values"][0], f"finest; no order, the three finest within +-{half:.1%}"
+    if e.get("kind") == "monotonic" and e["gci_fine"] > TOLERANCE:
+        return e["values"][0], f"finest; Richardson's GCI {e['gci_fine']:.0%}"
     ref, basis = reference_value(e, TOLERANCE)
     return (ref, basis) if ref is not None else (e["values"][0], f"finest; {basis}")
 
