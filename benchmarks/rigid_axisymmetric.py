@@ -7,7 +7,7 @@
 
 Case 1's droplet (``cases/case1.toml``, its ``[sph]`` parameters) with
 :func:`sph.axisymmetric.rigid.run_rigid_wall_axisymmetric`, wall nodes every ``dx``.
-``convergence`` runs R0/24 and R0/48 to 3 ms, R0/96 to 0.8 ms and R0/128 to 0.4 ms
+``convergence`` runs R0/24 and R0/48 to 3 ms, R0/96 and R0/128 to 0.8 ms
 (``--spacings``, ``--end-times-s``: one end time per spacing, since the start) at the case's c0
 (20 U0) and reports, per spacing, the 0.1 ms-averaged and raw peaks and their times (also in
 ``rho U0^2 D0^2`` and ``D0/U0``), the raw/averaged peak ratio, the impulse since contact at fixed
@@ -55,7 +55,7 @@ RINGING_WINDOW_S = (0.1e-3, 0.38e-3)
 ACOUSTIC_LENGTH_M = 3.6e-3
 #: spacings R0/n and end times [s] of ``convergence``; spacing and sound speeds of ``sound-speed``
 SPACINGS = (24, 48, 96, 128)
-END_TIMES_S = (3e-3, 3e-3, 0.8e-3, 0.4e-3)
+END_TIMES_S = (3e-3, 3e-3, 0.8e-3, 0.8e-3)
 SWEEP_SPACING = 64
 SWEEP_C0_M_S = (40.0, 80.0, 160.0)
 SWEEP_END_TIME_S = 0.4e-3
@@ -177,6 +177,7 @@ def markdown_table(header: list[str], rows: list[list[str]]) -> str:
 
 
 def _fmt(v: object) -> str:
+    """Four significant digits, "-" for a missing or non-finite value."""
     return "-" if v is None or (isinstance(v, float) and not np.isfinite(v)) else f"{v:.4g}"
 
 
