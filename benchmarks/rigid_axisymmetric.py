@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -234,19 +233,11 @@ def convergence(runs_dir: Path, out: Path, spacings=SPACINGS, end_times_s=END_TI
 
 
 def _estimate(sizes: list[float], values: list[float], key: str) -> dict:
-    """:func:`~ancm_fenicsx.study.convergence.convergence_table`'s entry of one metric; where
-    Celik's fixed point for the order overflows (unequal ratios, nearly equal differences), the
-    values alone with ``kind`` saying so."""
+    """:func:`~ancm_fenicsx.study.convergence.convergence_table`'s entry of one metric (kind
+    ``"no order"`` where Celik's fixed point for the order has no finite solution)."""
     from ancm_fenicsx.study.convergence import convergence_table
 
-    try:
-        return convergence_table(sizes, [{key: v} for v in values], size_key="dx_m")[key]
-    except OverflowError:
-        pairs = sorted(zip(sizes, values, strict=True))
-        nan = math.nan
-        return {"dx_m": [h for h, _ in pairs], "values": [v for _, v in pairs],
-                "kind": "no order (its fixed point overflows)", "order": nan,
-                "extrapolated": nan, "gci_fine": nan}  # fmt: skip
+    return convergence_table(sizes, [{key: v} for v in values], size_key="dx_m")[key]
 
 
 def _anchor_rows(table: dict[str, dict]) -> str:
@@ -266,7 +257,7 @@ def _anchor_rows(table: dict[str, dict]) -> str:
 
 def _reference(e: dict, reference_value) -> tuple[float, str]:
     """A metric's converged value and its basis, else the finest value and why."""
-    if str(e.get("kind", "")).startswith("no order"):
+    if e.get("kind") == "no order":
         half = (max(e["values"][:3]) - min(e["values"][:3])) / 2.0 / abs(e["values"][0])
         return e["values"][0], f"finest; no order, the three finest within +-{half:.1%}"
     if e.get("kind") == "monotonic" and e["gci_fine"] > TOLERANCE:

@@ -43,8 +43,12 @@ class GridConvergence:
     """A three-grid estimate.
 
     Attributes:
-        kind: ``"monotonic"``, ``"oscillatory"`` (the differences change sign) or ``"exact"``
-            (the two finest agree to the last digit).
+        kind: ``"monotonic"``, ``"oscillatory"`` (the differences change sign), ``"exact"``
+            (the two finest agree to the last digit) or ``"no order"`` (monotonic, but Celik's
+            equation for the order has no positive solution: with unequal ratios ``r21 < r32``
+            the coarse difference must be at least ``ln r32 / ln r21`` times the fine one
+            for any p > 0, and a smaller ratio means the grids are not in the asymptotic
+            range).
         order: the observed order p (nan unless monotonic).
         extrapolated: the Richardson-extrapolated value (nan unless monotonic).
         gci_fine: the fine-grid convergence index, a fraction of |f1| (nan unless monotonic).
@@ -58,17 +62,24 @@ class GridConvergence:
     relative_error: tuple[float, float, float]
 
 
+#: An order above this is no order: r^p overflows, or the fixed point runs away
+MAX_ORDER = 100.0
+
+
 def _order(r21: float, r32: float, e21: float, e32: float, s: float) -> float:
-    """The observed order by fixed-point iteration of Celik et al.'s eq. (3)."""
+    """The observed order by fixed-point iteration of Celik et al.'s eq. (3); nan where the
+    iteration runs past :data:`MAX_ORDER` (the equation has no positive solution)."""
     ratio = math.log(abs(e32 / e21))
     p = abs(ratio) / math.log(r21)  # the equal-ratio value as the start
     for _ in range(500):
+        if not p <= MAX_ORDER:
+            return math.nan
         q = math.log((r21**p - s) / (r32**p - s))
         p_new = abs(ratio + q) / math.log(r21)
         if abs(p_new - p) <= 1e-14 * max(1.0, p):
-            return p_new
+            return p_new if p_new <= MAX_ORDER else math.nan
         p = p_new
-    return p
+    return p if p <= MAX_ORDER else math.nan
 
 
 def grid_convergence(h: Sequence[float], f: Sequence[float]) -> GridConvergence:
@@ -96,6 +107,8 @@ def grid_convergence(h: Sequence[float], f: Sequence[float]) -> GridConvergence:
         return GridConvergence("oscillatory", math.nan, math.nan, math.nan, nan3)
     r21, r32 = h2 / h1, h3 / h2
     p = _order(r21, r32, e21, e32, s)
+    if math.isnan(p):
+        return GridConvergence("no order", math.nan, math.nan, math.nan, nan3)
     f_ext = (r21**p * f1 - f2) / (r21**p - 1.0)
     gci = SAFETY_FACTOR * abs(e21 / f1) / (r21**p - 1.0)
     err = tuple(abs(x - f_ext) / abs(f_ext) for x in (f1, f2, f3))

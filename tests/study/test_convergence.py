@@ -185,3 +185,21 @@ def test_a_metric_that_changes_sign_is_judged_by_the_finest_value():
     assert t["kind"] == "monotonic" and t["extrapolated"] > 0
     ref, why = reference_value(t, 0.05)
     assert ref == t["extrapolated"] and why.startswith("Richardson")
+
+
+@pytest.mark.parametrize(
+    "values",
+    [
+        (0.023239, 0.023572, 0.023963),  # the ring droplet's averaged peak, R0/128, 96, 48
+        (0.3001, 0.2998, 0.2994),  # its impulse to 0.35 ms / (m U0)
+    ],
+)
+def test_no_finite_order_is_reported_not_raised(values):
+    # Refinement ratios r21 = 4/3, r32 = 2: any order p > 0 needs e32/e21 >= ln 2 / ln(4/3)
+    # = 2.41, and these have 1.17 and 1.33 (not in the asymptotic range), so Celik's eq. (3)
+    # has no positive solution and its iteration runs away (r^p overflowed before MAX_ORDER).
+    # The estimate says so instead of raising, and no extrapolated value is claimed.
+    r0 = 1.5e-3
+    g = grid_convergence([r0 / 128, r0 / 96, r0 / 48], values)
+    assert g.kind == "no order"
+    assert math.isnan(g.order) and math.isnan(g.extrapolated) and math.isnan(g.gci_fine)

@@ -83,9 +83,10 @@ def _3d_averaged_peak_N():
 
 def test_averaged_peak_converges_to_the_3d_droplets():
     # The ring droplet's 0.1 ms-averaged peak is +11 % above the 3D droplet's at R0/24 and
-    # +2.2 % at R0/48 (measured: 0.02601 and 0.02396 N against 0.02344 N; the R0/24-48-96
-    # sequence converges with order 2.4 to 0.02348 N, docs/sph_axisymmetric.md): the ring
-    # droplet needs twice the 3D droplet's resolution for the 3 % of the 3D comparison. Both
+    # +2.2 % at R0/48 (measured: 0.02601 and 0.02396 N against 0.02344 N; R0/96 0.02357 and
+    # R0/128 0.02324 N, -0.2 % from the 3D droplet's Richardson value 0.02328 N,
+    # docs/rigid_wall_convergence.md): the ring droplet needs twice the 3D droplet's spacing
+    # for the 3 % of the 3D comparison. Both
     # runs to 0.55 ms after contact (the peak is at 0.28-0.30 ms). Asserted: within 3 % at
     # R0/48, and the error at least halved from R0/24 to R0/48 (it falls by 5).
     reference = _3d_averaged_peak_N()
