@@ -12,10 +12,14 @@ module                  responsibility
 ``report``              ``report.md`` and a self-contained ``report.html`` of a study
 ``limit``               the critical modulus and the error limits
 ``convergence``         observed order, Richardson extrapolation, GCI
+``joint``               the joint convergence of droplet and mesh on the axisymmetric pair
+``joint_report``        its JSON, markdown table and figure
+``front``               the depression front at a probe: what sets the initial elevation
 ======================= ==================================================================
 
 Imported here: the names of ``convergence``, ``limit``, ``comparison``; the other modules
-(``run``, ``spec``, ``study_file``, ``sweep``) load dolfinx and are imported by their path.
+(``run``, ``spec``, ``study_file``, ``sweep``) load dolfinx and are imported by their path, as
+are ``joint``, ``joint_report`` and ``front``.
 """
 
 from ancm_fenicsx.study import comparison, convergence, limit

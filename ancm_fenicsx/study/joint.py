@@ -1,0 +1,223 @@
+"""Joint convergence of droplet and mesh on the axisymmetric pair: the runs and the table.
+
+One :class:`Level` is one resolution of the pair: the ring droplet's spacing ``dx`` and the
+face mesh (``h_top``, ``h_bottom``), refined together so the ratio dx / h_top is fixed and the
+refinement ratio is 2 in both. :func:`plan_level` makes a level's runs (coupled ``sph``,
+``ancm-rw`` with that level's rigid-wall table, ``ancm``) through the sweep API, so finished
+runs of the same spec are reused; :func:`ensure_rigid_wall_table` makes the table once.
+:func:`level_metrics` reads a level's runs into the metrics of the study (the package's own
+:mod:`~ancm_fenicsx.study.comparison` and :mod:`~ancm_fenicsx.study.limit`), and
+:func:`joint_table` gives each metric's observed order, extrapolated value and GCI
+(:func:`~ancm_fenicsx.study.convergence.convergence_table`) or the reason it has none.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ancm_fenicsx.io.results import RunResult
+from ancm_fenicsx.study.comparison import error_values
+from ancm_fenicsx.study.convergence import convergence_table, reference_value
+from ancm_fenicsx.study.front import front_metrics
+from ancm_fenicsx.study.limit import probe_metric
+
+__all__ = [
+    "ANCM_MODELS",
+    "AXISYMMETRIC_OVERRIDES",
+    "LEVELS",
+    "SPH_METRICS",
+    "Level",
+    "ensure_rigid_wall_table",
+    "joint_table",
+    "level_metrics",
+    "level_overrides",
+    "plan_level",
+    "verdict",
+]
+
+
+@dataclass(frozen=True)
+class Level:
+    """One resolution of the pair.
+
+    Attributes:
+        radii_per_dx: R0 / dx of the ring droplet.
+        h_top_m: the face's element size [m].
+        h_bottom_m: the element size at the bottom [m] (1.6 h_top, the paper's 200 / 125).
+    """
+
+    radii_per_dx: int
+    h_top_m: float
+    h_bottom_m: float
+
+    @property
+    def name(self) -> str:
+        return f"R0_{self.radii_per_dx}"
+
+    def dx_m(self, radius_m: float) -> float:
+        """The droplet's particle spacing for a droplet of radius ``radius_m`` [m]."""
+        return radius_m / self.radii_per_dx
+
+
+#: the issue's three levels: (R0/24, 125 um), (R0/48, 62.5 um), (R0/96, 31.25 um); the whole
+#: mesh is refined with the face (h_bottom = 1.6 h_top), so every element halves per level
+LEVELS = tuple(Level(n, 125e-6 * 24 / n, 200e-6 * 24 / n) for n in (24, 48, 96))
+
+#: the settings every run of the joint study shares (those of cases/study-axisymmetric.toml)
+AXISYMMETRIC_OVERRIDES: dict[str, Any] = {
+    "substrate.geometry": "axisymmetric",
+    "run.dt_s": 0.0,
+    "run.max_dt_s": 0.5e-6,
+}
+
+#: the ANCM variants compared with the coupled droplet
+ANCM_MODELS = ("ancm-rw", "ancm")
+
+#: the coupled droplet's own metrics: name -> (probe metric or "peak_force", radius [m])
+SPH_METRICS: dict[str, tuple[str, float]] = {
+    "peak_force_N": ("peak_force", 0.0),
+    "peak_force_time_ms": ("peak_force_time", 0.0),
+    "max_depression_r0.5mm_um": ("max_depression", 0.5e-3),
+    "max_depression_r1mm_um": ("max_depression", 1.0e-3),
+    "initial_elevation_r1mm_um": ("initial_elevation", 1.0e-3),
+}
+
+
+def level_overrides(level: Level, radius_m: float, table: str | Path | None) -> dict[str, Any]:
+    """The case overrides of a level's runs (``table``: its rigid-wall table, for ancm-rw)."""
+    out = dict(AXISYMMETRIC_OVERRIDES)
+    out.update(
+        {
+            "sph.dx_m": level.dx_m(radius_m),
+            "substrate.h_top_m": level.h_top_m,
+            "substrate.h_bottom_m": level.h_bottom_m,
+        }
+    )
+    if table is not None:
+        out["load.rigid_wall_table"] = str(Path(table).resolve())
+    return out
+
+
+def ensure_rigid_wall_table(
+    case_path: str | Path, level: Level, path: str | Path, say: Callable[..., None] = print
+) -> Path:
+    """The ring droplet's rigid-wall table of a level at ``path``, made if absent (serial).
+
+    Written to a temporary name and renamed, so an interrupted run leaves no table behind.
+    """
+    from ancm_fenicsx.config import load_case
+    from ancm_fenicsx.loads.rigid_wall import make_rigid_wall_table
+
+    path = Path(path)
+    if path.exists():
+        return path
+    path.parent.mkdir(parents=True, exist_ok=True)
+    probe = load_case(case_path)
+    dx = level.dx_m(probe.droplet.radius_m)
+    case = load_case(case_path, ["sph.geometry=axisymmetric", f"sph.dx_m={dx!r}"])
+    tmp = path.with_name(path.name + ".part")
+    make_rigid_wall_table(case, tmp, say=say)
+    tmp.rename(path)
+    return path
+
+
+def plan_level(
+    cases: Sequence[str | Path], level: Level, models: Sequence[str], table: str | Path | None
+) -> list:
+    """The level's runs of ``cases`` with ``models`` (:func:`ancm_fenicsx.study.sweep.plan`)."""
+    from ancm_fenicsx.config import load_case
+    from ancm_fenicsx.study.sweep import plan
+
+    radius = load_case(cases[0]).droplet.radius_m
+    return plan(list(cases), overrides=level_overrides(level, radius, table), models=models)
+
+
+def _sph_values(r: RunResult) -> dict[str, float]:
+    """The coupled droplet's :data:`SPH_METRICS` (times since first contact, um, ms) and the
+    criterion's quantities at r = 1 mm (:func:`~ancm_fenicsx.study.front.front_metrics`)."""
+    peak, t_peak = r.peak_force()
+    out = {"peak_force_N": peak, "peak_force_time_ms": t_peak * 1e3}
+    for name, (metric, radius) in SPH_METRICS.items():
+        if metric in ("initial_elevation", "max_depression"):
+            out[name] = probe_metric(r.history, metric, radius)[0] * 1e6
+    out.update(front_metrics(r.history))
+    return out
+
+
+def level_metrics(runs: Mapping[str, Mapping[str, RunResult]]) -> dict[str, float]:
+    """Every metric of one level: ``{case: {model: run}}`` -> ``{"case1:sph:peak_force_N": ...}``.
+
+    The coupled droplet's :data:`SPH_METRICS`, and the errors against it of each ANCM variant
+    present (:func:`~ancm_fenicsx.study.comparison.error_values`: the relative errors of the
+    initial elevation, the largest depressions and the peak force, and the relative L2 errors
+    of the r = 1 mm history, raw and 0.1 ms-averaged). Runs that did not complete give nan.
+    """
+    out: dict[str, float] = {}
+    for case, group in runs.items():
+        sph = group["sph"]
+        values = _sph_values(sph) if sph.complete else {}
+        out.update({f"{case}:sph:{k}": v for k, v in values.items()})
+        for model in ANCM_MODELS:
+            if model not in group:
+                continue
+            ok = group[model].complete and sph.complete
+            errors = error_values([(group[model], sph)])[1] if ok else None
+            for metric in errors or ():
+                out[f"{case}:{model}:{metric}_error"] = errors[metric][0]
+    return out
+
+
+def verdict(entry: Mapping[str, Any], tol: float = 0.05) -> str:
+    """One line on a metric's convergence: the estimate, or why there is none.
+
+    "two grids only: no order", "not converged: oscillatory (...)", "not converged:
+    differences growing (...)" (|f3 - f2| < |f2 - f1|: the grids are not refining it), or the
+    order, extrapolated value and GCI of a monotonic sequence.
+    """
+    values = [v for v in entry["values"] if math.isfinite(v)]
+    if len(values) < 3:
+        missing = len(entry["values"]) - len(values)
+        why = f" ({missing} level(s) not run or not complete)" if missing else ""
+        return f"{len(values)} grid{'s' if len(values) != 1 else ''} only: no order{why}"
+    kind = entry["kind"]
+    f1, f2, f3 = values[:3]
+    if kind == "oscillatory":
+        _, basis = reference_value(dict(entry), tol)
+        return f"not converged: {basis}" if "oscillatory" in basis else basis
+    if kind == "monotonic" and abs(f2 - f1) >= abs(f3 - f2):
+        return f"not converged: differences growing ({f3 - f2:+.3g}, then {f2 - f1:+.3g})"
+    if kind == "exact":
+        return "the two finest agree exactly"
+    ref, basis = reference_value(dict(entry), tol)
+    if ref is None:
+        return f"not converged: {basis}"
+    return f"p = {entry['order']:.2f}, extrapolated {ref:.4g}, GCI {entry['gci_fine']:.1%}"
+
+
+def joint_table(
+    levels: Sequence[Level], metrics: Sequence[Mapping[str, float]], radius_m: float
+) -> dict[str, dict]:
+    """Per metric: dx and h_top finest first, the values (nan where a level lacks the run),
+    the three-grid estimate of the finite ones when there are three
+    (:func:`~ancm_fenicsx.study.convergence.convergence_table`), and :func:`verdict`.
+
+    ``metrics[i]`` is :func:`level_metrics` of ``levels[i]``.
+    """
+    order = sorted(range(len(levels)), key=lambda i: levels[i].radii_per_dx, reverse=True)
+    dx = [levels[i].dx_m(radius_m) for i in order]
+    table: dict[str, dict] = {}
+    for key in sorted({k for m in metrics for k in m}):
+        values = [float(metrics[i].get(key, math.nan)) for i in order]
+        finite = [j for j, v in enumerate(values) if math.isfinite(v)]
+        entry: dict[str, Any] = {}
+        if len(finite) >= 3:
+            sizes = [dx[j] for j in finite]
+            entry = convergence_table(sizes, [{key: values[j]} for j in finite], "dx_m")[key]
+        entry.update(dx_m=dx, h_top_m=[levels[i].h_top_m for i in order], values=values)
+        entry["verdict"] = verdict(entry)
+        table[key] = entry
+    return table

@@ -1,0 +1,137 @@
+"""The joint convergence's outputs: JSON, a markdown table and the figure (metric against dx).
+
+The table is :func:`ancm_fenicsx.study.joint.joint_table`'s, one entry per
+``"CASE:MODEL:METRIC"`` key; errors (``..._error``) are fractions, shown in per cent.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from ancm_fenicsx.study.joint import Level
+
+__all__ = ["figure", "markdown", "metric_label", "write_outputs"]
+
+_LABELS = {
+    "peak_force_N": "peak force (0.1 ms avg.) [N]",
+    "peak_force_time_ms": "its time [ms]",
+    "max_depression_r0.5mm_um": "largest depression r = 0.5 mm [um]",
+    "max_depression_r1mm_um": "largest depression r = 1 mm [um]",
+    "initial_elevation_r1mm_um": "initial elevation r = 1 mm [um]",
+    "depression_onset_r1mm_ms": "depression onset r = 1 mm [ms]",
+    "front_speed_to_r1mm_m_s": "onset speed r = 0.5-1 mm [m/s]",
+    "front_speed_from_r1mm_m_s": "onset speed r = 1-1.5 mm [m/s]",
+    "elevation_width_r1mm_us": "elevation FWHM r = 1 mm [us]",
+    "averaged_initial_elevation_r1mm_um": "0.1 ms-avg. initial elevation r = 1 mm [um]",
+    "elevation_at_0.1ms_r1mm_um": "elevation at 0.1 ms r = 1 mm [um]",
+    "initial_elevation_r1mm_error": "error: initial elevation r = 1 mm",
+    "max_depression_r0.5mm_error": "error: largest depression r = 0.5 mm",
+    "max_depression_r1mm_error": "error: largest depression r = 1 mm",
+    "peak_force_error": "error: peak force",
+    "l2_history_r1mm_error": "error: L2 of u_z(t), r = 1 mm",
+    "l2_averaged_history_r1mm_error": "error: L2 of 0.1 ms-avg. u_z(t), r = 1 mm",
+}
+
+
+def metric_label(metric: str) -> str:
+    """A metric's label with its unit (errors are fractions)."""
+    return _LABELS.get(metric, metric)
+
+
+def _fmt(metric: str, v: float) -> str:
+    if not math.isfinite(v):
+        return "-"
+    return f"{v:+.1%}" if metric.endswith("_error") else f"{v:.4g}"
+
+
+def markdown(table: Mapping[str, dict], levels: Sequence[Level]) -> str:
+    """The table: per case, model and metric, the value per level, p, extrapolated, GCI, and
+    the verdict of :func:`~ancm_fenicsx.study.joint.verdict`."""
+    names = " | ".join(f"R0/{lv.radii_per_dx}, {lv.h_top_m * 1e6:g} um" for lv in levels)
+    head = f"| case | model | metric | {names} | p | extrapolated | GCI | verdict |"
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for key in sorted(table, key=_sort_key):
+        case, model, metric = key.split(":")
+        e = table[key]
+        values = " | ".join(_fmt(metric, v) for v in e["values"])
+        order = f"{e['order']:.2f}" if math.isfinite(e.get("order", math.nan)) else "-"
+        ext = _fmt(metric, e.get("extrapolated", math.nan))
+        gci = e.get("gci_fine", math.nan)
+        gci_s = f"{gci:.1%}" if math.isfinite(gci) else "-"
+        lines.append(
+            f"| {case} | {model.upper()} | {metric_label(metric)} | {values} | {order} | "
+            f"{ext} | {gci_s} | {e['verdict']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _sort_key(key: str) -> tuple:
+    case, model, metric = key.split(":")
+    order = list(_LABELS)
+    models = ("sph", "ancm-rw", "ancm")
+    return (
+        models.index(model) if model in models else 9,
+        order.index(metric) if metric in order else 99,
+        case,
+    )
+
+
+def figure(table: Mapping[str, dict], path: str | Path) -> Path:
+    """Each metric against dx [R0], one panel per metric (the coupled droplet's, then each
+    ANCM variant's errors), one colour per case, a star at dx = 0 for each extrapolated value."""
+    from ancm_fenicsx.plots.style import SEQUENCE_COLORS, figure_legend, panels, save
+
+    groups: dict[str, list[str]] = {}
+    for key in sorted(table, key=_sort_key):
+        case, model, metric = key.split(":")
+        groups.setdefault(f"{model}:{metric}", []).append(key)
+    cases = sorted({k.split(":")[0] for k in table})
+    fig, axes = panels(len(groups), 3, sharex=True, sharey=False, legend_rows=1)
+    handles = {}
+    for ax, (group, keys) in zip(axes, groups.items(), strict=True):
+        model, metric = group.split(":")
+        for key in keys:
+            e, case = table[key], key.split(":")[0]
+            color = SEQUENCE_COLORS[cases.index(case) % len(SEQUENCE_COLORS)]
+            x = [dx / e["dx_m"][-1] * (1 / 24) for dx in e["dx_m"]]  # in R0 (coarsest = R0/24)
+            scale = 100.0 if metric.endswith("_error") else 1.0
+            (line,) = ax.plot(x, [v * scale for v in e["values"]], "o-", color=color, ms=3)
+            handles[case] = line
+            ext = e.get("extrapolated", math.nan)
+            if math.isfinite(ext):
+                ax.plot([0.0], [ext * scale], "*", color=color, ms=7)
+        unit = " [%]" if metric.endswith("_error") else ""
+        ax.set_title(f"{model.upper()}: {metric_label(metric)}{unit}", fontsize=7)
+        ax.set_xlim(left=-0.002)
+    for ax in axes:
+        ax.set_xlabel("dx / R0")
+    figure_legend(fig, list(handles.values()), list(handles), ncol=len(handles))
+    return save(fig, path)
+
+
+def write_outputs(
+    table: Mapping[str, dict], levels: Sequence[Level], radius_m: float, folder: str | Path
+) -> list[Path]:
+    """``convergence.json``, ``convergence.md`` and ``convergence.png`` into ``folder``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    doc = {
+        "levels": [
+            {
+                "name": lv.name,
+                "dx_m": lv.dx_m(radius_m),
+                "h_top_m": lv.h_top_m,
+                "h_bottom_m": lv.h_bottom_m,
+            }
+            for lv in levels
+        ],
+        "metrics": table,
+    }
+    paths = [folder / "convergence.json", folder / "convergence.md", folder / "convergence.png"]
+    paths[0].write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n")
+    paths[1].write_text(markdown(table, levels))
+    figure(table, paths[2])
+    return paths

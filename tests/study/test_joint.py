@@ -1,0 +1,156 @@
+"""The joint convergence's table (benchmarks/joint_convergence.py) on synthetic runs, and the
+criterion's front measures on synthetic probe histories with known answers."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from ancm_fenicsx.study.front import (
+    averaged_initial_elevation,
+    depression_onset_s,
+    elevation_width_s,
+    front_speed_m_s,
+    rayleigh_speed_m_s,
+)
+from ancm_fenicsx.study.joint import LEVELS, joint_table, verdict
+from tests.conftest import REPO
+
+# serial: no MPI in it (files and numbers only)
+pytestmark = pytest.mark.serial
+
+R0, U0, E = 1.5e-3, 2.0, 47400.0
+RADII = np.array([0.0, 0.5e-3, 1.0e-3, 1.5e-3, 2.0e-3])
+SPEED = 4.0  # the synthetic depression front [m/s]
+
+
+def _uz(t: np.ndarray, r: float, width_s: float, depth_m: float) -> np.ndarray:
+    """A Gaussian elevation of height 20 um and s.d. ``width_s`` centred 3 sd before the
+    front's arrival r / SPEED, then a depression growing linearly at depth_m per ms."""
+    arrival = r / SPEED
+    lift = -20e-6 * np.exp(-0.5 * ((t - arrival + 3 * width_s) / width_s) ** 2) * (r > 0)
+    return np.where(t < arrival, lift, depth_m * (t - arrival) / 1e-3)
+
+
+def _write_run(folder, model: str, dx_R0: float, origin_s: float) -> None:
+    """A run folder that RunResult reads: history.h5 (probes, time) and summary.json; its
+    peak force 0.024 + 0.5 (dx/R0)^2 N (sph) or 5 % above that (the ANCM models)."""
+    folder.mkdir(parents=True)
+    t = np.arange(0.0, 1.0e-3, 0.5e-6)
+    width = 10e-6 * (1.0 + 24 * dx_R0) if model == "sph" else 10e-6
+    uz = np.column_stack([_uz(t - origin_s, r, width, 100e-6) for r in RADII])
+    with h5py.File(folder / "history.h5", "w") as f:
+        f["time"], f["probes/radius"], f["probes/uz"] = t, RADII, uz
+        f.attrs["substrate.youngs_modulus_Pa"] = E
+        f.attrs["time_origin_s"] = origin_s
+    peak = (0.024 + 0.5 * dx_R0**2) * (1.0 if model == "sph" else 1.05)
+    summary = {"complete": True, "peak_force_N": peak, "peak_force_time_s": origin_s + 0.4e-3}
+    (folder / "summary.json").write_text(json.dumps(summary))
+    (folder / "spec.json").write_text(json.dumps({"case": {"droplet.radius_m": R0}}))
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location(
+        "joint_convergence", REPO / "benchmarks" / "joint_convergence.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("n_levels", [2, 3])
+def test_the_script_tables_synthetic_runs(tmp_path, n_levels):
+    out, figures = tmp_path / "runs", tmp_path / "figures"
+    for level in LEVELS[:n_levels]:
+        for model in ("sph", "ancm", "ancm-rw"):
+            dx_R0 = 1.0 / level.radii_per_dx
+            _write_run(out / level.name / f"case1-{model}", model, dx_R0, R0 * dx_R0)
+    argv = ["--analyse-only", "--out", str(out), "--figures", str(figures), "--cases", "case1"]
+    assert _script().main(argv) == 0
+    doc = json.loads((figures / "convergence.json").read_text())
+    md = (figures / "convergence.md").read_text()
+    assert (figures / "convergence.png").stat().st_size > 10_000
+    assert [lv["name"] for lv in doc["levels"]] == [lv.name for lv in LEVELS[:n_levels]]
+    peak = doc["metrics"]["case1:sph:peak_force_N"]
+    assert peak["dx_m"][0] == pytest.approx(R0 / LEVELS[n_levels - 1].radii_per_dx)
+    # the ANCM models' peak error is 5 % by construction on every grid (the L2 errors and the
+    # elevation errors are nonzero too: the SPH elevation is wider)
+    err = doc["metrics"]["case1:ancm-rw:peak_force_error"]["values"]
+    assert err == pytest.approx([0.05] * n_levels, rel=1e-12)
+    if n_levels == 2:
+        assert peak["verdict"] == "2 grids only: no order"
+        assert "| 2 grids only: no order |" in md
+        return
+    # the exact law 0.024 + 0.5 (dx/R0)^2: order 2 and the limit 0.024, to round-off
+    assert peak["order"] == pytest.approx(2.0, rel=1e-9)
+    assert peak["extrapolated"] == pytest.approx(0.024, rel=1e-9)
+    assert peak["verdict"].startswith("p = 2.00, extrapolated 0.024,")
+    # the SPH elevation's width 10 us (1 + 24 dx/R0): FWHM = 2 sqrt(2 ln 2) sd, order 1,
+    # sampled every 0.5 us (the width is read to a sample on each side: 1 us)
+    width = doc["metrics"]["case1:sph:elevation_width_r1mm_us"]
+    sd = [10.0 * (1 + 24 / lv.radii_per_dx) for lv in (LEVELS[2], LEVELS[1], LEVELS[0])]
+    assert width["values"] == pytest.approx(
+        [2 * math.sqrt(2 * math.log(2)) * s for s in sd], abs=1.0
+    )
+    assert "| 0.1 ms-avg. initial elevation r = 1 mm [um] |" in md
+
+
+@pytest.mark.parametrize(
+    ("values", "expected"),
+    [
+        ([1.0, 1.1, 0.95], "not converged: oscillatory, half range 7.5% of the finest"),
+        ([1.0, 0.9, 0.85], "not converged: differences growing (-0.05, then -0.1)"),
+        ([1.0, 1.0, 1.2], "the two finest agree exactly"),
+        ([1.0, math.nan, 1.2], "2 grids only: no order (1 level(s) not run or not complete)"),
+    ],
+)
+def test_verdicts_say_why_there_is_no_estimate(values, expected):
+    table = joint_table(LEVELS[::-1], [{"m": v} for v in values], R0)  # given finest first
+    assert table["m"]["values"] == pytest.approx(values, nan_ok=True)
+    assert verdict(table["m"]) == table["m"]["verdict"] == expected
+
+
+def _rayleigh_ratio(nu: float) -> float:
+    """The root x = c_R / c_s of the Rayleigh equation (2 - x^2)^2 = 4 sqrt(1 - x^2)
+    sqrt(1 - k x^2), k = (c_s/c_p)^2 = (1 - 2 nu) / (2 (1 - nu)), by bisection."""
+    k = (1 - 2 * nu) / (2 * (1 - nu))
+
+    def g(x: float) -> float:
+        return (2 - x * x) ** 2 - 4 * math.sqrt(1 - x * x) * math.sqrt(1 - k * x * x)
+
+    lo, hi = 0.5, 0.999999
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if g(lo) * g(mid) > 0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+@pytest.mark.parametrize("nu", [0.25, 0.4, 0.499])
+def test_rayleigh_speed_matches_the_rayleigh_equation(nu):
+    c_s = math.sqrt(E / (2 * (1 + nu)) / 1000.0)
+    # Viktorov's fit is within 0.5 % of the root (measured: 0.06 % at nu = 0.25, 0.05 % at 0.499)
+    assert rayleigh_speed_m_s(E, nu, 1000.0) == pytest.approx(_rayleigh_ratio(nu) * c_s, rel=5e-3)
+
+
+def test_front_measures_of_a_synthetic_front():
+    t = np.arange(0.0, 1.0e-3, 0.25e-6)
+    uz = np.column_stack([_uz(t, r, 10e-6, 100e-6) for r in RADII])
+    history = {"time": t, "probes/radius": RADII, "probes/uz": uz, "attrs": {"time_origin_s": 0}}
+    # onset: the linear depression reaches 1 % of its largest (at the record's end) 7.5 us
+    # after the arrival r / SPEED
+    late = 0.01 * (t[-1] - 1e-3 / SPEED)
+    assert depression_onset_s(t, uz[:, 2]) == pytest.approx(1e-3 / SPEED + late, rel=1e-9)
+    # each probe's lag is 1 % of the time left after its arrival, so the onsets of probes
+    # dr apart are 0.99 dr / SPEED apart
+    assert front_speed_m_s(history, 0.5e-3, 1.0e-3) == pytest.approx(SPEED / 0.99, rel=1e-9)
+    fwhm = 2 * math.sqrt(2 * math.log(2)) * 10e-6
+    assert elevation_width_s(t, uz[:, 2]) == pytest.approx(fwhm, abs=0.5e-6)  # +-1 sample
+    # the 0.1 ms average of a 20 um Gaussian of sd 10 us: its area 20 um x 10 us sqrt(2 pi)
+    # over 0.1 ms = 5.0 um, less the depression that enters the window after the arrival
+    avg, _ = averaged_initial_elevation(t, uz[:, 2])
+    assert 0.0 < avg < 20e-6 * 10e-6 * math.sqrt(2 * math.pi) / 0.1e-3
