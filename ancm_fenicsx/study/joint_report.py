@@ -30,7 +30,7 @@ _LABELS = {
     "initial_elevation_r1mm_error": "error: initial elevation r = 1 mm",
     "max_depression_r0.5mm_error": "error: largest depression r = 0.5 mm",
     "max_depression_r1mm_error": "error: largest depression r = 1 mm",
-    "peak_force_error": "error: peak force",
+    "peak_force_error": "error: peak force (0.1 ms avg.)",
     "l2_history_r1mm_error": "error: L2 of u_z(t), r = 1 mm",
     "l2_averaged_history_r1mm_error": "error: L2 of 0.1 ms-avg. u_z(t), r = 1 mm",
 }
@@ -79,43 +79,59 @@ def _sort_key(key: str) -> tuple:
     )
 
 
-def figure(table: Mapping[str, dict], path: str | Path) -> Path:
-    """Each metric against dx [R0], one panel per metric (the coupled droplet's, then each
-    ANCM variant's errors), one colour per case, a star at dx = 0 for each extrapolated value."""
-    from ancm_fenicsx.plots.style import SEQUENCE_COLORS, figure_legend, panels, save
+def _panel(ax, table: Mapping[str, dict], keys: Sequence[str], cases: list[str], radius_m):
+    """One metric's curves: a colour per case, the model's line style, a star at dx = 0 where
+    the verdict is an estimate; returns the legend's handles by label."""
+    from ancm_fenicsx.plots.style import SEQUENCE_COLORS, model_style
+
+    handles = {}
+    for key in keys:
+        case, model, metric = key.split(":")
+        e = table[key]
+        color = SEQUENCE_COLORS[cases.index(case) % len(SEQUENCE_COLORS)]
+        scale = 100.0 if metric.endswith("_error") else 1.0
+        x = [dx / radius_m for dx in e["dx_m"]]
+        style = {"ls": model_style(model)["ls"]} if model != "sph" else {"ls": "-"}
+        (line,) = ax.plot(
+            x, [v * scale for v in e["values"]], marker="o", ms=3, color=color, **style
+        )
+        handles[f"{case}, {model.upper()}" if model != "sph" else case] = line
+        if e["verdict"].startswith("p = "):
+            ax.plot([0.0], [e["extrapolated"] * scale], "*", color=color, ms=7)
+    ax.set_xlim(left=-0.002)
+    return handles
+
+
+def figure(
+    table: Mapping[str, dict], path: str | Path, radius_m: float, errors: bool = False
+) -> Path:
+    """Each metric against dx / R0, one panel per metric: the coupled droplet's own metrics,
+    or (``errors``) the ANCM variants' errors against it (line style per variant); one colour
+    per case, a star at dx = 0 for each extrapolated value of a converging sequence."""
+    from ancm_fenicsx.plots.style import figure_legend, label_axes, panels, save
 
     groups: dict[str, list[str]] = {}
     for key in sorted(table, key=_sort_key):
         case, model, metric = key.split(":")
-        groups.setdefault(f"{model}:{metric}", []).append(key)
+        if (model != "sph") == errors:
+            groups.setdefault(metric, []).append(key)
     cases = sorted({k.split(":")[0] for k in table})
-    fig, axes = panels(len(groups), 3, sharex=True, sharey=False, legend_rows=1)
-    handles = {}
-    for ax, (group, keys) in zip(axes, groups.items(), strict=True):
-        model, metric = group.split(":")
-        for key in keys:
-            e, case = table[key], key.split(":")[0]
-            color = SEQUENCE_COLORS[cases.index(case) % len(SEQUENCE_COLORS)]
-            x = [dx / e["dx_m"][-1] * (1 / 24) for dx in e["dx_m"]]  # in R0 (coarsest = R0/24)
-            scale = 100.0 if metric.endswith("_error") else 1.0
-            (line,) = ax.plot(x, [v * scale for v in e["values"]], "o-", color=color, ms=3)
-            handles[case] = line
-            ext = e.get("extrapolated", math.nan)
-            if math.isfinite(ext):
-                ax.plot([0.0], [ext * scale], "*", color=color, ms=7)
+    fig, axes = panels(max(len(groups), 1), 3, sharex=True, sharey=False, legend_rows=2)
+    handles: dict = {}
+    for ax, (metric, keys) in zip(axes, groups.items(), strict=False):  # 1 axes if none
+        handles.update(_panel(ax, table, keys, cases, radius_m))
         unit = " [%]" if metric.endswith("_error") else ""
-        ax.set_title(f"{model.upper()}: {metric_label(metric)}{unit}", fontsize=7)
-        ax.set_xlim(left=-0.002)
-    for ax in axes:
-        ax.set_xlabel("dx / R0")
-    figure_legend(fig, list(handles.values()), list(handles), ncol=len(handles))
+        ax.set_title(metric_label(metric).replace("error: ", "") + unit, fontsize=6.5)
+    label_axes(axes, "dx / R0", "")
+    figure_legend(fig, list(handles.values()), list(handles), ncol=min(len(handles), 6))
     return save(fig, path)
 
 
 def write_outputs(
     table: Mapping[str, dict], levels: Sequence[Level], radius_m: float, folder: str | Path
 ) -> list[Path]:
-    """``convergence.json``, ``convergence.md`` and ``convergence.png`` into ``folder``."""
+    """``convergence.json``, ``convergence.md``, ``convergence.png`` (the coupled droplet's
+    metrics) and ``convergence-errors.png`` (the ANCM variants' errors) into ``folder``."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     doc = {
@@ -130,8 +146,13 @@ def write_outputs(
         ],
         "metrics": table,
     }
-    paths = [folder / "convergence.json", folder / "convergence.md", folder / "convergence.png"]
+    names = ("convergence.json", "convergence.md", "convergence.png", "convergence-errors.png")
+    paths = [folder / name for name in names]
     paths[0].write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n")
     paths[1].write_text(markdown(table, levels))
-    figure(table, paths[2])
+    figure(table, paths[2], radius_m)
+    if any(key.split(":")[1] != "sph" for key in table):
+        figure(table, paths[3], radius_m, errors=True)
+    else:
+        paths.pop()
     return paths
