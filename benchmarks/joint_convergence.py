@@ -110,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     radius = _radius(Path(args.out), found[0], args.cases)
     table = joint_table(found, metrics, radius)
-    for path in write_outputs(table, found, radius, Path(args.figures)):
+    substrates = _substrates(Path(args.out), found, args.cases)
+    for path in write_outputs(table, found, radius, Path(args.figures), substrates):
         print(f"[joint] wrote {path}", flush=True)
     return 0
 
@@ -122,6 +123,20 @@ def _radius(out: Path, level: Level, cases) -> float:
         if spec.exists():
             return float(json.loads(spec.read_text())["case"]["droplet.radius_m"])
     return math.nan
+
+
+def _substrates(out: Path, levels: list[Level], cases) -> dict[str, tuple[float, float, float]]:
+    """Each case's (E [Pa], nu, rho_s [kg/m^3]), from a coupled run's spec.json."""
+    found = {}
+    for case in cases:
+        for level in levels:
+            spec = out / level.name / f"{case}-sph" / "spec.json"
+            if spec.exists():
+                c = json.loads(spec.read_text())["case"]
+                keys = ("youngs_modulus_Pa", "poisson_ratio", "density_kg_m3")
+                found[case] = tuple(float(c[f"substrate.{k}"]) for k in keys)
+                break
+    return found
 
 
 if __name__ == "__main__":

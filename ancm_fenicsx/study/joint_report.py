@@ -11,9 +11,10 @@ import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from ancm_fenicsx.study.front import rayleigh_speed_m_s
 from ancm_fenicsx.study.joint import Level
 
-__all__ = ["figure", "markdown", "metric_label", "write_outputs"]
+__all__ = ["criterion_markdown", "figure", "markdown", "metric_label", "write_outputs"]
 
 _LABELS = {
     "peak_force_N": "peak force (0.1 ms avg.) [N]",
@@ -127,11 +128,69 @@ def figure(
     return save(fig, path)
 
 
+def _criterion_row(table: Mapping[str, dict], case: str, j: int, c_r: float, lv: Level, radius):
+    """One level's cells of :func:`criterion_markdown` for ``case`` (j: its index, finest 0)."""
+
+    def v(metric: str) -> float:
+        e = table.get(f"{case}:sph:{metric}")
+        return e["values"][j] if e else math.nan
+
+    d_c_um = lv.dx_m(radius) / 2 * 1e6
+    speed_in, speed_out = v("front_speed_to_r1mm_m_s"), v("front_speed_from_r1mm_m_s")
+    elevation, width_us = v("initial_elevation_r1mm_um"), v("elevation_width_r1mm_us")
+    cells = [
+        f"R0/{lv.radii_per_dx}",
+        f"{d_c_um:.2f}",
+        f"{lv.h_top_m * 1e6:g}",
+        f"{speed_in:.2f} ({speed_in / c_r:.2f})",
+        f"{speed_out:.2f} ({speed_out / c_r:.2f})",
+        f"{elevation:.2f}",
+        f"{elevation / d_c_um:.2f}",
+        f"{width_us:.1f}",
+        f"{width_us * 1e-6 * speed_out / lv.h_top_m:.2f}",
+        f"{v('averaged_initial_elevation_r1mm_um'):.2f}",
+        f"{v('elevation_at_0.1ms_r1mm_um'):.2f}",
+    ]
+    return cells
+
+
+def criterion_markdown(
+    table: Mapping[str, dict],
+    levels: Sequence[Level],
+    radius_m: float,
+    substrates: Mapping[str, tuple[float, float, float]],
+) -> str:
+    """The paper's criterion against what sets it, per case (``substrates[case] = (E [Pa], nu,
+    rho_s [kg/m^3])``) and level: the contact distance d_c = dx/2, the face's element size,
+    the depression onset's speed into and out of r = 1 mm (and over the Rayleigh speed c_R),
+    the initial elevation at r = 1 mm (and over d_c), its width at half height in time and in
+    face elements (width x outgoing speed / h_top), its 0.1 ms average, and at 0.1 ms."""
+    head = (
+        "| case (c_R) | dx | d_c [um] | h_top [um] | onset speed 0.5-1 mm [m/s] (/ c_R) | "
+        "1-1.5 mm (/ c_R) | init. elev. [um] | / d_c | FWHM [us] | FWHM in elements | "
+        "0.1 ms-avg. elev. [um] | elev. at 0.1 ms [um] |"
+    )
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    order = sorted(levels, key=lambda lv: -lv.radii_per_dx)  # the table's order, finest first
+    for case, (E, nu, rho) in sorted(substrates.items()):
+        c_r = rayleigh_speed_m_s(E, nu, rho)
+        for j, lv in sorted(enumerate(order), key=lambda p: p[1].radii_per_dx):
+            cells = _criterion_row(table, case, j, c_r, lv, radius_m)
+            lines.append(f"| {case} ({c_r:.2f} m/s) | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def write_outputs(
-    table: Mapping[str, dict], levels: Sequence[Level], radius_m: float, folder: str | Path
+    table: Mapping[str, dict],
+    levels: Sequence[Level],
+    radius_m: float,
+    folder: str | Path,
+    substrates: Mapping[str, tuple[float, float, float]] | None = None,
 ) -> list[Path]:
     """``convergence.json``, ``convergence.md``, ``convergence.png`` (the coupled droplet's
-    metrics) and ``convergence-errors.png`` (the ANCM variants' errors) into ``folder``."""
+    metrics), ``convergence-errors.png`` (the ANCM variants' errors) and, given the cases'
+    ``substrates`` (E, nu, rho_s), ``criterion.md`` (:func:`criterion_markdown`) into
+    ``folder``."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     doc = {
@@ -150,9 +209,14 @@ def write_outputs(
     paths = [folder / name for name in names]
     paths[0].write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n")
     paths[1].write_text(markdown(table, levels))
+    if substrates:
+        (folder / "criterion.md").write_text(
+            criterion_markdown(table, levels, radius_m, substrates)
+        )
+        paths.append(folder / "criterion.md")
     figure(table, paths[2], radius_m)
     if any(key.split(":")[1] != "sph" for key in table):
         figure(table, paths[3], radius_m, errors=True)
     else:
-        paths.pop()
+        paths.remove(paths[3])
     return paths

@@ -51,7 +51,13 @@ def _write_run(folder, model: str, dx_R0: float, origin_s: float) -> None:
     peak = (0.024 + 0.5 * dx_R0**2) * (1.0 if model == "sph" else 1.05)
     summary = {"complete": True, "peak_force_N": peak, "peak_force_time_s": origin_s + 0.4e-3}
     (folder / "summary.json").write_text(json.dumps(summary))
-    (folder / "spec.json").write_text(json.dumps({"case": {"droplet.radius_m": R0}}))
+    case = {
+        "droplet.radius_m": R0,
+        "substrate.youngs_modulus_Pa": E,
+        "substrate.poisson_ratio": 0.499,
+        "substrate.density_kg_m3": 1000.0,
+    }
+    (folder / "spec.json").write_text(json.dumps({"case": case}))
 
 
 def _script():
@@ -82,6 +88,12 @@ def test_the_script_tables_synthetic_runs(tmp_path, n_levels):
     # elevation errors are nonzero too: the SPH elevation is wider)
     err = doc["metrics"]["case1:ancm-rw:peak_force_error"]["values"]
     assert err == pytest.approx([0.05] * n_levels, rel=1e-12)
+    # the criterion's table: a row per level, c_R of the Rayleigh equation's root (3.796 m/s
+    # for E = 47.4 kPa, nu = 0.499, 1000 kg/m^3) and d_c = dx / 2
+    rows = (figures / "criterion.md").read_text().splitlines()[2:]
+    c_r = _rayleigh_ratio(0.499) * math.sqrt(E / (2 * 1.499) / 1000.0)
+    assert len(rows) == n_levels and all(r.startswith(f"| case1 ({c_r:.2f} m/s) |") for r in rows)
+    assert "| R0/24 | 31.25 | 125 |" in rows[0]
     if n_levels == 2:
         assert peak["verdict"] == "2 grids only: no order"
         assert "| 2 grids only: no order |" in md
