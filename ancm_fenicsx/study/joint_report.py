@@ -49,15 +49,16 @@ def _fmt(metric: str, v: float) -> str:
 
 
 def markdown(table: Mapping[str, dict], levels: Sequence[Level]) -> str:
-    """The table: per case, model and metric, the value per level, p, extrapolated, GCI, and
-    the verdict of :func:`~ancm_fenicsx.study.joint.verdict`."""
-    names = " | ".join(f"R0/{lv.radii_per_dx}, {lv.h_top_m * 1e6:g} um" for lv in levels)
+    """The table: per case, model and metric, the value per level (coarsest first), p,
+    extrapolated, GCI, and the verdict of :func:`~ancm_fenicsx.study.joint.verdict`."""
+    coarse_first = sorted(levels, key=lambda lv: lv.radii_per_dx)
+    names = " | ".join(f"R0/{lv.radii_per_dx}, {lv.h_top_m * 1e6:g} um" for lv in coarse_first)
     head = f"| case | model | metric | {names} | p | extrapolated | GCI | verdict |"
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for key in sorted(table, key=_sort_key):
         case, model, metric = key.split(":")
         e = table[key]
-        values = " | ".join(_fmt(metric, v) for v in e["values"])
+        values = " | ".join(_fmt(metric, v) for v in e["values"][::-1])  # coarsest first
         order = f"{e['order']:.2f}" if math.isfinite(e.get("order", math.nan)) else "-"
         ext = _fmt(metric, e.get("extrapolated", math.nan))
         gci = e.get("gci_fine", math.nan)

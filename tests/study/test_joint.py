@@ -88,6 +88,9 @@ def test_the_script_tables_synthetic_runs(tmp_path, n_levels):
     # elevation errors are nonzero too: the SPH elevation is wider)
     err = doc["metrics"]["case1:ancm-rw:peak_force_error"]["values"]
     assert err == pytest.approx([0.05] * n_levels, rel=1e-12)
+    # the markdown's columns run coarsest first, as its header: 0.024 + 0.5 / n^2 at R0/n
+    cells = [f"{0.024 + 0.5 / lv.radii_per_dx**2:.4g}" for lv in LEVELS[:n_levels]]
+    assert f"| peak force (0.1 ms avg.) [N] | {' | '.join(cells)} |" in md
     # the criterion's table: a row per level, c_R of the Rayleigh equation's root (3.796 m/s
     # for E = 47.4 kPa, nu = 0.499, 1000 kg/m^3) and d_c = dx / 2
     rows = (figures / "criterion.md").read_text().splitlines()[2:]
