@@ -186,8 +186,8 @@ def verdict(entry: Mapping[str, Any], tol: float = 0.05) -> str:
     kind = entry["kind"]
     f1, f2, f3 = values[:3]
     if kind == "oscillatory":
-        _, basis = reference_value(dict(entry), tol)
-        return f"not converged: {basis}" if "oscillatory" in basis else basis
+        ref, basis = reference_value(dict(entry), tol)
+        return f"not converged: {basis}" if ref is None else basis
     if kind == "monotonic" and abs(f2 - f1) >= abs(f3 - f2):
         return f"not converged: differences growing ({f3 - f2:+.3g}, then {f2 - f1:+.3g})"
     if kind == "exact":

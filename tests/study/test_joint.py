@@ -119,6 +119,7 @@ def test_the_script_tables_synthetic_runs(tmp_path, n_levels):
     ("values", "expected"),
     [
         ([1.0, 1.1, 0.95], "not converged: oscillatory, half range 7.5% of the finest"),
+        ([1.0, 1.02, 0.99], "finest (oscillatory, half range 1.5%)"),
         ([1.0, 0.9, 0.85], "not converged: differences growing (-0.05, then -0.1)"),
         ([1.0, 1.0, 1.2], "the two finest agree exactly"),
         ([1.0, math.nan, 1.2], "2 grids only: no order (1 level(s) not run or not complete)"),
