@@ -59,10 +59,10 @@ def markdown(table: Mapping[str, dict], levels: Sequence[Level]) -> str:
         case, model, metric = key.split(":")
         e = table[key]
         values = " | ".join(_fmt(metric, v) for v in e["values"][::-1])  # coarsest first
-        order = f"{e['order']:.2f}" if math.isfinite(e.get("order", math.nan)) else "-"
-        ext = _fmt(metric, e.get("extrapolated", math.nan))
-        gci = e.get("gci_fine", math.nan)
-        gci_s = f"{gci:.1%}" if math.isfinite(gci) else "-"
+        estimate = e["verdict"].startswith("p = ")  # else p, f_ext, GCI are not meaningful
+        order = f"{e['order']:.2f}" if estimate else "-"
+        ext = _fmt(metric, e["extrapolated"]) if estimate else "-"
+        gci_s = f"{e['gci_fine']:.1%}" if estimate else "-"
         lines.append(
             f"| {case} | {model.upper()} | {metric_label(metric)} | {values} | {order} | "
             f"{ext} | {gci_s} | {e['verdict']} |"
