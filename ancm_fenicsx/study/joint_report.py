@@ -176,6 +176,9 @@ def criterion_markdown(
     for case, (E, nu, rho) in sorted(substrates.items()):
         c_r = rayleigh_speed_m_s(E, nu, rho)
         for j, lv in sorted(enumerate(order), key=lambda p: p[1].radii_per_dx):
+            entry = table.get(f"{case}:sph:initial_elevation_r1mm_um")
+            if entry is None or not math.isfinite(entry["values"][j]):
+                continue  # the level's coupled run of this case is missing or incomplete
             cells = _criterion_row(table, case, j, c_r, lv, radius_m)
             lines.append(f"| {case} ({c_r:.2f} m/s) | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
