@@ -42,7 +42,8 @@ ONSET_FRACTION = 0.01
 
 def rayleigh_speed_m_s(youngs_modulus_Pa: float, poisson_ratio: float, density: float) -> float:
     """c_R = c_s (0.862 + 1.14 nu) / (1 + nu) (Viktorov's fit of the Rayleigh equation's root,
-    within 0.5 % for 0 <= nu <= 0.5), c_s = sqrt(mu / rho_s): 0.9546 c_s at nu = 0.499."""
+    0.20, 0.08, 0.07 % under it at nu = 0.25, 0.4, 0.499), c_s = sqrt(mu / rho_s): 0.9545 c_s
+    at nu = 0.499."""
     mu = youngs_modulus_Pa / (2.0 * (1.0 + poisson_ratio))
     c_s = math.sqrt(mu / density)
     return c_s * (0.862 + 1.14 * poisson_ratio) / (1.0 + poisson_ratio)
