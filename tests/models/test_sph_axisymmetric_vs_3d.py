@@ -28,9 +28,9 @@ RING = {"substrate.geometry": "axisymmetric", "run.dt_s": 0.0, "run.max_dt_s": 0
 
 #: Bounds on the |relative difference| of the ring droplet against the 3D one. Measured (cases
 #: 1 / 3 / 5): 0.1 ms-averaged peak contact force +5.8 / +5.4 / +2.8 % (the issue's 3 % is
-#: missed in cases 1 and 3: not the droplet's spacing, R0/48 gives +5.1 % in case 1, nor the
-#: face's elements, 62.5 um gives +5.5 %, nor the substrate pair, which under one prescribed
-#: load agrees within 0.8 %; docs/sph_axisymmetric.md), so the bound holds it where it is;
+#: missed in cases 1 and 3 at this resolution: refining droplet and face together takes case
+#: 1 to +1.8 % at R0/48 on 62.5 um and +1.3 % at R0/96 on 31.25 um, either alone does not;
+#: docs/sph_axisymmetric.md), so the bound holds it where it is;
 #: largest 0.1 ms-averaged depression at r = 0.5 mm +3.3 / +4.2 / +2.3 %, at r = 1 mm
 #: +3.7 / +3.7 / -0.6 % (the raw maxima, +1.6 / +4.7 / +2.4 % and +6.9 / +4.4 / -0.6 %, also
 #: carry the face grid's shear mode, which the ring droplet's sharper force excites more);
