@@ -13,7 +13,9 @@ equations, mirror particles across the axis and a 2D Wendland C2 kernel. Modules
 * :mod:`sph.axisymmetric.contact` - ring / segment penalty contact,
 * :mod:`sph.axisymmetric.rigid` - :func:`run_rigid_wall_axisymmetric`,
 * :mod:`sph.axisymmetric.coupling` - :class:`SegmentCoupling`, the sub-cycling against a
-  moving line of segments (the coupled model's face).
+  moving line of segments (the coupled model's face),
+* :mod:`sph.axisymmetric.impact_analysis` - the rigid-wall force's early rise against Wagner's
+  law, its ringing and the contact line's Mach number (numpy only; imported by its path).
 
 See docs/sph_axisymmetric.md.
 """
