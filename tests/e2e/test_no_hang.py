@@ -9,9 +9,12 @@ leaves room for a loaded machine and is far below the suite's 300 s per-test tim
 from __future__ import annotations
 
 import os
+import shlex
 import subprocess
 import sys
 import time
+from pathlib import Path
+from xml.etree import ElementTree
 
 import pytest
 
@@ -22,24 +25,47 @@ pytestmark = pytest.mark.serial
 DEMO = "tests/e2e/rank_failure_demo.py"
 
 
-def _session(*args):
+def _session(*args, reports=None):
+    """The demo under its own ``mpirun -n 2``; with ``reports`` (a folder) each rank writes its
+    JUnit report there as ``rank-N.xml`` (what each rank's pytest saw, whichever rank's output
+    the launcher forwards: Open MPI 5's prterun may cut one rank's off at the end)."""
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     env.update(OMPI_MCA_rmaps_base_oversubscribe="1", PYTHONPATH=str(REPO))
-    argv = ["mpirun", "--allow-run-as-root", "-n", "2", sys.executable, "-m", "mpi4py"]
-    argv += ["-m", "pytest", "-p", "no:cacheprovider", "-q", "--color=no", DEMO, *args]
+    pytest_argv = [sys.executable, "-m", "mpi4py", "-m", "pytest", "-p", "no:cacheprovider"]
+    pytest_argv += ["-q", "--color=no", DEMO, *args]
+    argv = ["mpirun", "--allow-run-as-root", "-n", "2"]
+    if reports is None:
+        argv += pytest_argv
+    else:  # the rank is known inside the rank only: a shell expands it there
+        junit = f"--junitxml={shlex.quote(str(reports))}/rank-${{OMPI_COMM_WORLD_RANK}}.xml"
+        argv += ["sh", "-c", " ".join(map(shlex.quote, pytest_argv)) + " " + junit]
     t0 = time.monotonic()
     done = subprocess.run(argv, cwd=REPO, env=env, capture_output=True, text=True, timeout=180)
     return done, time.monotonic() - t0
 
 
-def test_a_guarded_rank0_failure_fails_every_rank_and_the_session_goes_on():
-    done, elapsed_s = _session("-k", "(guarded or in_step) and not unguarded")
-    out = done.stdout + done.stderr
-    assert done.returncode != 0 and elapsed_s < 90, (elapsed_s, out)
-    assert "rank 0's deliberate failure" in out  # rank 0's own assertion
-    assert "RankFailure: another rank failed" in out  # rank 1's verdict, gathered
-    # the next test ran in step (each rank's summary; Open MPI 5 may forward one rank's only)
-    assert "1 failed, 1 passed" in out, out
+def _outcomes(report: Path) -> dict[str, tuple[str, str]]:
+    """Per test of a JUnit report: ``("passed" | "failed", the failure's message and text)``."""
+    out = {}
+    for case in ElementTree.parse(report).getroot().iter("testcase"):
+        failure = case.find("failure")
+        if failure is None:
+            out[case.get("name")] = ("passed", "")
+        else:
+            out[case.get("name")] = ("failed", f"{failure.get('message')}\n{failure.text}")
+    return out
+
+
+def test_a_guarded_rank0_failure_fails_every_rank_and_the_session_goes_on(tmp_path):
+    done, elapsed_s = _session("-k", "(guarded or in_step) and not unguarded", reports=tmp_path)
+    assert done.returncode != 0 and elapsed_s < 90, (elapsed_s, done.stdout + done.stderr)
+    ranks = [_outcomes(tmp_path / f"rank-{rank}.xml") for rank in (0, 1)]
+    guarded = [r["test_guarded_rank0_failure"] for r in ranks]
+    assert guarded[0][0] == "failed" and "rank 0's deliberate failure" in guarded[0][1]
+    assert guarded[1][0] == "failed" and "RankFailure" in guarded[1][1]  # rank 1's verdict
+    assert "another rank failed" in guarded[1][1]
+    # the next test ran in step on both ranks
+    assert [r["test_the_next_collective_is_in_step"][0] for r in ranks] == ["passed", "passed"]
 
 
 def test_an_unguarded_rank0_failure_is_stopped_by_the_timeout():
