@@ -2,7 +2,7 @@
 # Mutation testing of the physics cores with mutmut 2 (not part of CI; docs/testing.md has the
 # scores). Usage, from anywhere:
 #
-#   bash tools/mutation.sh [MODULE ...]      # MODULE: eos kernel convergence limit analytical
+#   bash tools/mutation.sh [MODULE ...]      # MODULE: a key of SOURCE below
 #
 # mutmut lives in a throwaway venv ($MUTVENV, default /tmp/mutvenv, made with
 # --system-site-packages so that dolfinx, numba, scipy and pytest come from Debian); it is not
@@ -12,6 +12,12 @@
 # earlier run's copy and results, brings the work tree's tests/ into it and runs again only the
 # mutants that survived (tests are only added, so a killed mutant stays killed). Per module it writes MODULE.results (mutmut's summary) and MODULE.survivors
 # (the diff of every surviving mutant) to $MUTWORK.
+#
+# MUTSAMPLE=N runs a fixed-seed (MUTSEED, default 32) random sample of N of the module's
+# mutants instead of all of them (`mutmut run <id>` each); the score is then a sample's, and
+# MODULE.sample lists the ids drawn. Every copy has its own NUMBA_CACHE_DIR inside it: the sph
+# kernels are cached with a stamp of all of sph/ (sph/_cache.py), and a mutant writes its file,
+# so every mutant of an sph file recompiles them (about 20 s) and none loads another's cache.
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/.." && pwd)
 VENV=${MUTVENV:-/tmp/mutvenv}
@@ -26,6 +32,11 @@ declare -A SOURCE=(
   [convergence]=ancm_fenicsx/study/convergence.py
   [limit]=ancm_fenicsx/study/limit.py
   [analytical]=ancm_fenicsx/loads/analytical.py
+  [operator]=ancm_fenicsx/substrate/operator.py
+  [face]=ancm_fenicsx/substrate/face.py
+  [integrator]=sph/integrator.py
+  [equations]=sph/equations.py
+  [contact]=sph/contact.py
 )
 # the fast test subset that exercises each module (a few seconds a run): files, then -k
 declare -A TESTS=(
@@ -34,11 +45,19 @@ declare -A TESTS=(
   [convergence]="tests/study/test_convergence.py"
   [limit]="tests/study/test_sweep.py"
   [analytical]="tests/loads/test_analytical.py"
+  [operator]="tests/substrate/test_operator.py"
+  [face]="tests/substrate/test_solver.py"
+  [integrator]="tests/sph/test_references.py"
+  [equations]="tests/sph/test_equations.py"
+  [contact]="tests/sph/test_contact.py"
 )
 declare -A KEYWORDS=(
   [eos]="tait"
   [kernel]="kernel or wendland or gradient"
   [limit]="critical_modulus or error or elastic or transfer or refinement or probe or elevation or crossing"
+  [operator]="not case1_histories"
+  [face]="not slow_ramp and not locks_at"
+  [integrator]="kick or permute"
 )
 modules=("$@")
 [ ${#modules[@]} -gt 0 ] || modules=(eos kernel convergence limit analytical)
@@ -57,6 +76,24 @@ for m in "${modules[@]}"; do
     # the committed files of $MUTREV (default HEAD): MUTREV=<commit> scores an older suite
     git -C "$REPO" archive "${MUTREV:-HEAD}" | tar -x -C "$copy"
     ids=""
+    if [ -n "${MUTSAMPLE:-}" ]; then  # register every mutant in the cache, then draw N ids
+      ids=$(cd "$copy" && "$VENV/bin/python" - "$src" "$MUTSAMPLE" "${MUTSEED:-32}" <<'PY'
+import random
+import sys
+
+from mutmut import add_mutations_by_file
+from mutmut.cache import Mutant, db_session, update_line_numbers
+
+src, n, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+update_line_numbers(src)
+add_mutations_by_file({}, src, [""], None)
+with db_session:
+    pks = sorted(m.id for m in Mutant.select())
+print(" ".join(str(i) for i in sorted(random.Random(seed).sample(pks, min(n, len(pks))))))
+PY
+)
+      echo "$ids" > "$WORK/$m.sample"
+    fi
   fi
   tests=""
   for t in ${TESTS[$m]}; do  # test files the revision does not have are left out
@@ -69,7 +106,7 @@ for m in "${modules[@]}"; do
   start=$(date +%s)
   for id in ${ids:-all}; do
     [ "$id" = all ] && id=""
-    (cd "$copy" && PYTHONPATH="$copy" nice -n 15 "$VENV/bin/mutmut" run $id \
+    (cd "$copy" && PYTHONPATH="$copy" NUMBA_CACHE_DIR="$copy/.numba-cache" nice -n 15 "$VENV/bin/mutmut" run $id \
        --paths-to-mutate "$src" --tests-dir tests --runner "$runner" --no-progress \
        >/dev/null 2>&1 || true)
   done
@@ -83,7 +120,8 @@ for m in "${modules[@]}"; do
   timeout=$(cd "$copy" && "$VENV/bin/mutmut" result-ids timeout 2>/dev/null | wc -w)
   suspicious=$(cd "$copy" && "$VENV/bin/mutmut" result-ids suspicious 2>/dev/null | wc -w)
   total=$((killed + survived + timeout + suspicious))
+  all=$(cd "$copy" && "$VENV/bin/mutmut" result-ids untested 2>/dev/null | wc -w)
   echo "$m: killed $killed, timeout $timeout, suspicious $suspicious, survived $survived" \
-       "of $total; score $(( total ? 100 * (total - survived) / total : 0 )) %" \
+       "of $total run ($((total + all)) mutants); score $(( total ? 100 * (total - survived) / total : 0 )) %" \
        "($(( $(date +%s) - start )) s)"
 done
