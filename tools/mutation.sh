@@ -57,7 +57,7 @@ declare -A KEYWORDS=(
   [limit]="critical_modulus or error or elastic or transfer or refinement or probe or elevation or crossing"
   [operator]="not case1_histories"
   [face]="not slow_ramp and not locks_at"
-  [integrator]="kick or permute"
+  [integrator]="kick or permute or external"
 )
 modules=("$@")
 [ ${#modules[@]} -gt 0 ] || modules=(eos kernel convergence limit analytical)
@@ -92,6 +92,7 @@ with db_session:
 print(" ".join(str(i) for i in sorted(random.Random(seed).sample(pks, min(n, len(pks))))))
 PY
 )
+      ids=$(echo "$ids" | tail -n 1)  # mutmut prints a note when it makes a new cache
       echo "$ids" > "$WORK/$m.sample"
     fi
   fi
@@ -100,9 +101,14 @@ PY
     case $t in tests/*.py) [ -f "$copy/$t" ] || continue ;; esac
     tests="$tests $t"
   done
-  runner="$VENV/bin/python -m pytest -x -q -p no:cacheprovider$tests"
-  [ -z "${KEYWORDS[$m]:-}" ] || runner="$runner -k '${KEYWORDS[$m]}'"
-  echo "== $m: $src ($runner)"
+  pytest="$VENV/bin/python -m pytest -x -q -p no:cacheprovider$tests"
+  [ -z "${KEYWORDS[$m]:-}" ] || pytest="$pytest -k '${KEYWORDS[$m]}'"
+  # mutmut 2 counts a mutant killed only if the tests exit with status 1: a run that fails and
+  # then aborts at interpreter exit (PETSc's finaliser after a failed dolfinx test: SIGABRT)
+  # would count as survived, so every failing status becomes 1
+  printf '%s\n' "$pytest || exit 1" > "$copy/.mutmut-runner"
+  runner="bash $copy/.mutmut-runner"
+  echo "== $m: $src ($pytest)"
   start=$(date +%s)
   for id in ${ids:-all}; do
     [ "$id" = all ] && id=""
