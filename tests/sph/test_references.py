@@ -153,6 +153,21 @@ def test_kick_drift_kick_is_exact_for_a_constant_acceleration():
     np.testing.assert_allclose(v[:, 2], -2.0 + g * t, rtol=1e-12)
 
 
+@pytest.mark.parametrize("gravity_m_s2", [0.0, 9.81])
+def test_the_external_force_adds_f_over_m_per_component(gravity_m_s2):
+    # a += F / m + g e_z with a different mass per particle and a different force per
+    # component (the droplet's contact reaction): numpy's broadcast is the reference; the
+    # same arithmetic in another order, so equal to round-off (measured: 0, rtol 1e-14)
+    rng = np.random.default_rng(5)
+    acc = rng.normal(size=(40, 3))
+    force = rng.normal(scale=1e-3, size=(40, 3))
+    mass = rng.uniform(1e-7, 5e-7, size=40)
+    expected = acc + force / mass[:, None]
+    expected[:, 2] += gravity_m_s2
+    integrator.add_external_force(acc, force, mass, True, gravity_m_s2)
+    np.testing.assert_allclose(acc, expected, rtol=1e-14, atol=0.0)
+
+
 @pytest.mark.parametrize("shape", [(50,), (50, 3)])
 def test_permute_is_fancy_indexing(shape):
     rng = np.random.default_rng(3)
