@@ -6,7 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from .test_solver import make_solver
+from ancm_fenicsx.substrate.face import FaceQuadrature, ImpactFace
+
+from .test_solver import CASE1_LOAD, make_solver
 
 
 def _linear_field(xyz: np.ndarray, scale: float) -> np.ndarray:
@@ -61,3 +63,18 @@ def test_the_face_nodes_and_their_z_mask_are_the_owned_nodes_on_z_0(comm, quarte
     expected = np.zeros((n_owned, 3))
     expected[on_face, 2] = 1.0
     np.testing.assert_array_equal(face.z_dof_mask, expected.ravel())
+
+
+def test_a_rank_without_impact_facets_has_an_empty_rule(comm):
+    # what a rank that owns no cell on the impact face builds (on a partition of many ranks):
+    # a tag that no facet has gives the same empty face, whose rule adds no force at all
+    solver = make_solver(comm, (4e-3, 4e-3, 1e-3), (500e-6, 500e-6))
+    unused_tag = int(solver.facet_tags.values.max()) + 1
+    face = ImpactFace(solver.V, solver.facet_tags, unused_tag)
+    assert face.quads.shape == (0, 4) and face.quad_xy_m.shape == (0, 4, 2)
+    quadrature = FaceQuadrature(face, 4)
+    assert quadrature.points_xy.shape == (0, 2) and quadrature.dofs.shape == (0, 4)
+    assert quadrature.weights.shape == (0, 4)
+    out = np.zeros(solver.V.dofmap.index_map.size_local * 3)
+    quadrature.add_forces(CASE1_LOAD, 0.4e-3, out)
+    assert not out.any()
