@@ -30,11 +30,8 @@ import sys
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-
-from ancm_fenicsx.io.results import RunResult  # noqa: E402
-from ancm_fenicsx.study.joint import (  # noqa: E402
+from ancm_fenicsx.io.results import RunResult
+from ancm_fenicsx.study.joint import (
     LEVELS,
     Level,
     ensure_rigid_wall_table,
@@ -42,7 +39,9 @@ from ancm_fenicsx.study.joint import (  # noqa: E402
     level_metrics,
     plan_level,
 )
-from ancm_fenicsx.study.joint_report import write_outputs  # noqa: E402
+from ancm_fenicsx.study.joint_report import write_outputs
+
+REPO = Path(__file__).resolve().parents[1]
 
 CASES = ("case1", "case3", "case5")
 MODELS = ("sph", "ancm", "ancm-rw")
