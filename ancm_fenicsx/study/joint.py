@@ -29,6 +29,7 @@ __all__ = [
     "ANCM_MODELS",
     "AXISYMMETRIC_OVERRIDES",
     "LEVELS",
+    "R0_24_MAX_DT_S",
     "SPH_METRICS",
     "Level",
     "ensure_rigid_wall_table",
@@ -38,6 +39,10 @@ __all__ = [
     "plan_level",
     "verdict",
 ]
+
+
+#: the FE step cap at R0/24 on the paper's mesh [s] (cases/study-axisymmetric.toml)
+R0_24_MAX_DT_S = 0.5e-6
 
 
 @dataclass(frozen=True)
@@ -58,6 +63,17 @@ class Level:
     def name(self) -> str:
         return f"R0_{self.radii_per_dx}"
 
+    @property
+    def max_dt_s(self) -> float:
+        """The level's FE step cap [s]: 0.5 us at R0/24, halved with dx.
+
+        The cap is the coupling's bound, not the solid's: the penalty contact acts across
+        d_c = dx / 2, so its time scale d_c / U0 halves with dx, and at a fixed cap the finer
+        levels' contact is the less resolved (case 5 at R0/48 gains energy at 0.5 us and
+        completes at 0.25 us, docs/convergence.md). The step then refines with dx and h alike.
+        """
+        return R0_24_MAX_DT_S * 24 / self.radii_per_dx
+
     def dx_m(self, radius_m: float) -> float:
         """The droplet's particle spacing for a droplet of radius ``radius_m`` [m]."""
         return radius_m / self.radii_per_dx
@@ -67,11 +83,11 @@ class Level:
 #: mesh is refined with the face (h_bottom = 1.6 h_top), so every element halves per level
 LEVELS = tuple(Level(n, 125e-6 * 24 / n, 200e-6 * 24 / n) for n in (24, 48, 96))
 
-#: the settings every run of the joint study shares (those of cases/study-axisymmetric.toml)
+#: the settings every run of the joint study shares (those of cases/study-axisymmetric.toml;
+#: the step cap is the level's, :attr:`Level.max_dt_s`)
 AXISYMMETRIC_OVERRIDES: dict[str, Any] = {
     "substrate.geometry": "axisymmetric",
     "run.dt_s": 0.0,
-    "run.max_dt_s": 0.5e-6,
 }
 
 #: the ANCM variants compared with the coupled droplet
@@ -95,6 +111,7 @@ def level_overrides(level: Level, radius_m: float, table: str | Path | None) -> 
             "sph.dx_m": level.dx_m(radius_m),
             "substrate.h_top_m": level.h_top_m,
             "substrate.h_bottom_m": level.h_bottom_m,
+            "run.max_dt_s": level.max_dt_s,
         }
     )
     if table is not None:  # the finer droplets' lamellae pass the face's edge by 3 ms

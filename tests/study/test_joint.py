@@ -170,3 +170,29 @@ def test_front_measures_of_a_synthetic_front():
     # over 0.1 ms = 5.0 um, less the depression that enters the window after the arrival
     avg, _ = averaged_initial_elevation(t, uz[:, 2])
     assert 0.0 < avg < 20e-6 * 10e-6 * math.sqrt(2 * math.pi) / 0.1e-3
+
+
+@pytest.mark.parametrize(
+    ("study_file", "level"),
+    [("study-axisymmetric.toml", 0), ("study-axisymmetric-R0_48.toml", 1)],
+)
+def test_the_axisymmetric_study_files_are_the_joint_levels(study_file, level):
+    # the study at a resolution is that level of the joint convergence: same spacing, mesh and
+    # step cap (the cap halving with dx), so its numbers carry the level's convergence verdicts
+    from ancm_fenicsx.config import load_case
+    from ancm_fenicsx.study.joint import level_overrides
+    from ancm_fenicsx.study.study_file import Study
+
+    study = Study.from_file(REPO / "cases" / study_file)
+    lv = LEVELS[level]
+    case = load_case(
+        REPO / "cases/case1.toml",
+        [f"{k}={v!r}" for k, v in study.overrides.items() if k != "load.rigid_wall_table"],
+    )
+    expected = level_overrides(lv, case.droplet.radius_m, None)
+    assert case.sph.dx_m == pytest.approx(expected["sph.dx_m"], rel=1e-12)
+    assert case.substrate.h_top_m == pytest.approx(lv.h_top_m, rel=1e-12)
+    assert case.substrate.h_bottom_m == pytest.approx(lv.h_bottom_m, rel=1e-12)
+    assert case.run.max_dt_s == pytest.approx(lv.max_dt_s, rel=1e-12)
+    assert lv.max_dt_s == pytest.approx(0.5e-6 * 24 / lv.radii_per_dx, rel=1e-12)
+    assert case.substrate.geometry == "axisymmetric" and case.run.dt_s in (None, 0.0)
