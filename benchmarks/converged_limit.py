@@ -1,0 +1,162 @@
+"""The applicability limit with its error bars, from the converged study's folders.
+
+    .venv/bin/python benchmarks/converged_limit.py [--out docs/figures/study-converged]
+
+Reads (defaults in brackets):
+
+* the fine modulus sweep at the selected resolution, R0/48 on the 62.5 um face
+  (``ancm study cases/sweep-axisymmetric-R0_48.toml``) [results/sweep-axisymmetric-R0_48];
+* the whole study at that resolution and one coarser (``cases/study-axisymmetric-R0_48.toml``
+  and ``cases/study-axisymmetric.toml``, R0/24 on the paper's 125 um face)
+  [results/study-axisymmetric-R0_48, docs/figures/study-axisymmetric];
+* the joint convergence's table (``benchmarks/joint_convergence.py``)
+  [docs/figures/convergence-axisymmetric/convergence.json];
+* the 3D R0/24 study's ``critical.json`` [docs/figures/parametric-packed].
+
+Writes into ``--out``: ``critical.json`` (per ANCM variant and metric: the 10 % limit on the
+sweep's curve, rho U0^2 / E and rho U0^2 / mu there, the GCI bar and the resolution bar of
+:mod:`ancm_fenicsx.study.error_bar`, the two whole studies' limits and the 3D study's),
+``limits.md`` (the same as a table, printed too) and ``error_vs_E.png`` (the sweep's errors
+against E, each with the uncertainty of the nearest converged case as its error bar).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ancm_fenicsx.config import load_case
+from ancm_fenicsx.study.comparison import ERROR_METRICS
+from ancm_fenicsx.study.error_bar import limits_with_error_bars, nearest_case_uncertainty
+from ancm_fenicsx.study.limit import ErrorLimit
+
+REPO = Path(__file__).resolve().parents[1]
+#: the joint convergence's cases (benchmarks/joint_convergence.py) and the selected level
+CASES = ("case1", "case3", "case5")
+SELECTED_LEVEL_INDEX = 1  # the table's values are finest first: R0/96, R0/48, R0/24
+
+
+def _read(path: Path) -> dict:
+    if not path.is_file():
+        sys.exit(f"converged_limit: {path} not found (run the command its --help names)")
+    return json.loads(path.read_text())
+
+
+def _error_limit(metric: str, v: dict) -> ErrorLimit:
+    """An ErrorLimit from its critical.json form."""
+    return ErrorLimit(
+        metric=metric,
+        tol=v.get("tolerance", 0.1),
+        status=v["status"],
+        E_limit_Pa=v.get("E_limit_Pa"),
+        bracket_Pa=tuple(v["bracket_Pa"]) if v.get("bracket_Pa") else None,
+        E_Pa=tuple(v["E_Pa"]),
+        errors=tuple(v["errors"]),
+        within_again_Pa=tuple(v.get("within_again_Pa", ())),
+    )
+
+
+def _pa(x: float | None) -> str:
+    return "-" if x is None else f"{x:,.0f}"
+
+
+def _row(variant: str, metric: str, e: dict) -> str:
+    """One line of limits.md."""
+    if e.get("E_limit_Pa") is None:
+        lim = f"no crossing: {e.get('status', e.get('message'))}"
+        pi = gci = ""
+    else:
+        lim = f"**{_pa(e['E_limit_Pa'])} Pa**"
+        pi = f"{e['elastic_numbers']['rho_U0^2/E']:.3g} / {e['elastic_numbers']['rho_U0^2/mu']:.3g}"
+        g = e["gci"]
+        if g.get("uncertainty") is None:
+            gci = f"none ({g.get('reason')})"
+        else:
+            soft, stiff = g["E_range_Pa"]
+            gci = f"{_pa(soft)} - {_pa(stiff)} Pa (U = {g['uncertainty']:.1%}, {g['case']})"
+    studies = " / ".join(_pa(s["E_limit_Pa"]) for s in e["studies"].values())
+    bar = _pa(e.get("resolution_bar_Pa"))
+    ref = _pa(e["3d_R0_24"]["E_limit_Pa"])
+    name = ERROR_METRICS.get(metric, metric)
+    return f"| {variant.upper()} | {name} | {lim} | {pi} | {gci} | {studies} | {bar} | {ref} |"
+
+
+def _error_bars(curve: dict, conv: dict, moduli: dict) -> dict:
+    """Per variant and metric, the uncertainty at each sweep modulus (nearest converged case;
+    0 where none has an estimate)."""
+    bars: dict[str, dict[str, list[float]]] = {}
+    for variant, v in curve.items():
+        for metric, lim in v.get("error_limits", {}).items():
+            if not isinstance(lim, dict):
+                continue
+            us = []
+            for E in lim["E_Pa"]:
+                u = nearest_case_uncertainty(
+                    conv, variant, metric, moduli, E, SELECTED_LEVEL_INDEX
+                )["uncertainty"]
+                us.append(0.0 if u is None else u)
+            bars.setdefault(variant, {})[metric] = us
+    return bars
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--sweep", type=Path, default=REPO / "results/sweep-axisymmetric-R0_48")
+    p.add_argument("--study", type=Path, default=REPO / "results/study-axisymmetric-R0_48")
+    p.add_argument("--coarse", type=Path, default=REPO / "docs/figures/study-axisymmetric")
+    p.add_argument(
+        "--convergence",
+        type=Path,
+        default=REPO / "docs/figures/convergence-axisymmetric/convergence.json",
+    )
+    p.add_argument("--reference-3d", type=Path, default=REPO / "docs/figures/parametric-packed")
+    p.add_argument("--out", type=Path, default=REPO / "docs/figures/study-converged")
+    args = p.parse_args()
+    curve = _read(args.sweep / "critical.json")
+    studies = {
+        "R0_48": _read(args.study / "critical.json"),
+        "R0_24": _read(args.coarse / "critical.json"),
+    }
+    conv = _read(args.convergence)["metrics"]
+    ref = _read(args.reference_3d / "critical.json")
+    cases = {c: load_case(REPO / "cases" / f"{c}.toml") for c in CASES}
+    moduli = {c: k.substrate.youngs_modulus_Pa for c, k in cases.items()}
+    k1 = cases["case1"]
+    droplet = {
+        "density_kg_m3": k1.droplet.density_kg_m3,
+        "speed_m_s": k1.droplet.speed_m_s,
+        "poisson_ratio": k1.substrate.poisson_ratio,
+    }
+    out = limits_with_error_bars(curve, studies, conv, moduli, droplet, SELECTED_LEVEL_INDEX, ref)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "critical.json").write_text(json.dumps(out, indent=2) + "\n")
+    head = (
+        "| variant | metric | 10 % limit (R0/48 sweep) | rho U0^2/E / rho U0^2/mu | GCI bar |"
+        " whole study R0/48 / R0/24 [Pa] | resolution bar [Pa] | 3D R0/24 [Pa] |\n"
+        "| --- | --- | --- | --- | --- | --- | --- | --- |\n"
+    )
+    rows = [_row(v, m, e) for v, ms in out.items() for m, e in ms.items()]
+    text = head + "\n".join(rows) + "\n"
+    (args.out / "limits.md").write_text(text)
+    print(text)
+    from ancm_fenicsx.plots.study import fig_error_limits
+
+    limits = {
+        v: {
+            m: _error_limit(m, lim)
+            for m, lim in c.get("error_limits", {}).items()
+            if isinstance(lim, dict)
+        }
+        for v, c in curve.items()
+    }
+    fig = fig_error_limits(
+        limits, args.out / "error_vs_E.png", error_bars=_error_bars(curve, conv, moduli)
+    )
+    print(f"wrote {args.out / 'critical.json'}, {args.out / 'limits.md'}, {fig}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
