@@ -41,8 +41,9 @@ __all__ = [
 ]
 
 
-#: the FE step cap at R0/24 on the paper's mesh [s] (cases/study-axisymmetric.toml)
-R0_24_MAX_DT_S = 0.5e-6
+#: the coupled droplet's FE step cap at R0/24 on the paper's mesh [s]
+#: (cases/study-axisymmetric.toml)
+R0_24_MAX_DT_S = 0.25e-6
 
 
 @dataclass(frozen=True)
@@ -65,12 +66,15 @@ class Level:
 
     @property
     def max_dt_s(self) -> float:
-        """The level's FE step cap [s]: 0.5 us at R0/24, halved with dx.
+        """The level's FE step cap of the coupled droplet [s]: 0.25 us at R0/24, halved with dx.
 
         The cap is the coupling's bound, not the solid's: the penalty contact acts across
         d_c = dx / 2, so its time scale d_c / U0 halves with dx, and at a fixed cap the finer
         levels' contact is the less resolved (case 5 at R0/48 gains energy at 0.5 us and
-        completes at 0.25 us, docs/convergence.md). The step then refines with dx and h alike.
+        completes at 0.25 us; case 4 at R0/48 at 0.25 us and completes at 0.125 us; the
+        droplet on 1 MPa at R0/24 at 0.5 us and completes at 0.25 us: docs/convergence.md).
+        The ANCM variants have no contact and step at 0.9 of their stable step
+        (:func:`level_overrides`).
         """
         return R0_24_MAX_DT_S * 24 / self.radii_per_dx
 
@@ -111,7 +115,8 @@ def level_overrides(level: Level, radius_m: float, table: str | Path | None) -> 
             "sph.dx_m": level.dx_m(radius_m),
             "substrate.h_top_m": level.h_top_m,
             "substrate.h_bottom_m": level.h_bottom_m,
-            "run.max_dt_s": level.max_dt_s,
+            "run.max_dt_s": level.max_dt_s,  # the coupled droplet's; no cap for ANCM
+            **{f"{model}@run.max_dt_s": 0.0 for model in ANCM_MODELS},
         }
     )
     if table is not None:  # the finer droplets' lamellae pass the face's edge by 3 ms

@@ -194,5 +194,9 @@ def test_the_axisymmetric_study_files_are_the_joint_levels(study_file, level):
     assert case.substrate.h_top_m == pytest.approx(lv.h_top_m, rel=1e-12)
     assert case.substrate.h_bottom_m == pytest.approx(lv.h_bottom_m, rel=1e-12)
     assert case.run.max_dt_s == pytest.approx(lv.max_dt_s, rel=1e-12)
-    assert lv.max_dt_s == pytest.approx(0.5e-6 * 24 / lv.radii_per_dx, rel=1e-12)
+    assert lv.max_dt_s == pytest.approx(0.25e-6 * 24 / lv.radii_per_dx, rel=1e-12)
     assert case.substrate.geometry == "axisymmetric" and case.run.dt_s in (None, 0.0)
+    # the ANCM variants (no contact) step at 0.9 of their stable step in both
+    for model in ("ancm", "ancm-rw"):
+        assert study.model_overrides[model] == {"run.max_dt_s": 0.0}
+        assert expected[f"{model}@run.max_dt_s"] == 0.0
