@@ -7,8 +7,9 @@
 Runs cases 1, 3 and 5 on the axisymmetric substrate (``substrate.geometry = "axisymmetric"``,
 the ring droplet) at (dx, h_top, h_bottom) = (R0/24, 125, 200 um), (R0/48, 62.5, 100 um) and
 (R0/96, 31.25, 50 um) (:data:`ancm_fenicsx.study.joint.LEVELS`: the whole mesh is refined with
-the face, so the refinement ratio is 2 in dx and in every element), with ``run.dt_s = 0`` and
-``run.max_dt_s = 0.5e-6`` as ``cases/study-axisymmetric.toml``: the coupled droplet (``sph``),
+the face, so the refinement ratio is 2 in dx and in every element), with ``run.dt_s = 0`` and the
+coupled droplet's step capped at the level's ``max_dt_s`` (0.25, 0.125, 0.0625 us; the ANCM
+variants uncapped), as ``cases/study-axisymmetric.toml``: the coupled droplet (``sph``),
 ``ancm`` and ``ancm-rw`` (its table from the same ring droplet and spacing, made once per level
 into ``OUT/tables/``). Runs go through the sweep API: a finished run folder of the same spec is
 reused, so the command can be re-run after an interruption or to add a level. The coupled

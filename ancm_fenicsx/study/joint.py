@@ -37,6 +37,7 @@ __all__ = [
     "level_metrics",
     "level_overrides",
     "plan_level",
+    "selected_level",
     "verdict",
 ]
 
@@ -70,9 +71,10 @@ class Level:
 
         The cap is the coupling's bound, not the solid's: the penalty contact acts across
         d_c = dx / 2, so its time scale d_c / U0 halves with dx, and at a fixed cap the finer
-        levels' contact is the less resolved (case 5 at R0/48 gains energy at 0.5 us and
-        completes at 0.25 us; case 4 at R0/48 at 0.25 us and completes at 0.125 us; the
-        droplet on 1 MPa at R0/24 at 0.5 us and completes at 0.25 us: docs/convergence.md).
+        levels' contact is the less resolved. The R0/24 value is the largest halving of 0.5 us
+        at which every run of the study completes (case 5 at R0/48 gains energy at 0.5 us,
+        case 4 at R0/48 at 0.25 us, the droplet on 1 MPa at R0/24 at its 0.254 us stable
+        step; each completes at half the step: docs/convergence.md).
         The ANCM variants have no contact and step at 0.9 of their stable step
         (:func:`level_overrides`).
         """
@@ -244,3 +246,55 @@ def joint_table(
         entry["verdict"] = verdict(entry)
         table[key] = entry
     return table
+
+
+def _deviations(key: str, entry: Mapping[str, Any], tol: float) -> tuple[list[float], str] | None:
+    """Each level's distance from the metric's reference value (finest first), and its unit;
+    None if the metric does not converge (:func:`~ancm_fenicsx.study.convergence.
+    reference_value`, or differences growing)."""
+    if len(entry.get("values", ())) < 3 or not all(map(math.isfinite, entry["values"])):
+        return None
+    if verdict(entry, tol).startswith(("not converged", "two grids", "1 grid", "2 grids")):
+        return None
+    ref, _ = reference_value(dict(entry), tol)
+    if ref is None:
+        return None
+    if key.endswith("_error"):  # an error is a fraction already: its distance in points
+        return [abs(v - ref) for v in entry["values"]], "points"
+    return [abs(v - ref) / abs(ref) for v in entry["values"]], "relative"
+
+
+def selected_level(
+    table: Mapping[str, Mapping[str, Any]], names: Sequence[str], tol: float = 0.05
+) -> dict[str, Any]:
+    """The coarsest level at which every converging metric of :func:`joint_table` is within
+    ``tol`` of its reference value (extrapolated, or the finest of an oscillation within
+    ``tol``), and at every finer level.
+
+    The coupled droplet's metrics are judged relative to their reference; the ANCM variants'
+    errors (keys ending ``_error``, fractions) by their distance in points, ``tol`` = 0.05
+    being 5 points: the same 5 % on the two values an error compares. ``names``: the levels'
+    names finest first (the order of the table's values). Returns ``{"level": name or None,
+    "per_metric": {key: {"coarsest": name, "deviations": [...], "unit": ...}},
+    "not_converging": [keys]}``.
+    """
+    per_metric: dict[str, dict[str, Any]] = {}
+    not_converging: list[str] = []
+    for key, entry in table.items():
+        found = _deviations(key, entry, tol)
+        if found is None:
+            not_converging.append(key)
+            continue
+        devs, unit = found
+        coarsest = None
+        for name, d in zip(names, devs, strict=False):  # finest first
+            if d > tol:
+                break
+            coarsest = name
+        per_metric[key] = {"coarsest": coarsest, "deviations": devs, "unit": unit}
+    ranks = {n: i for i, n in enumerate(names)}
+    worst = [v["coarsest"] for v in per_metric.values()]
+    level = None
+    if per_metric and None not in worst:
+        level = min(worst, key=lambda n: ranks[n])  # the finest of the per-metric coarsest
+    return {"level": level, "per_metric": per_metric, "not_converging": sorted(not_converging)}

@@ -184,6 +184,34 @@ def criterion_markdown(
     return "\n".join(lines) + "\n"
 
 
+def selection_markdown(
+    table: Mapping[str, dict], levels: Sequence[Level], tol: float = 0.05
+) -> str:
+    """The level :func:`~ancm_fenicsx.study.joint.selected_level` picks, and per converging
+    metric its distance from its reference value at each level and its coarsest level within
+    ``tol``; the metrics left out (not converging) listed."""
+    from ancm_fenicsx.study.joint import selected_level
+
+    names = [lv.name for lv in sorted(levels, key=lambda lv: -lv.radii_per_dx)]
+    choice = selected_level(table, names, tol)
+    head = " | ".join(names[::-1])
+    lines = [
+        f"Selected: **{choice['level'] or 'none'}** (the coarsest level at which every "
+        f"converging metric is within {tol:.0%} of its reference value, relative; errors "
+        f"within {tol * 100:.0f} points)",
+        "",
+        f"| metric | {head} | unit | coarsest within |",
+        "|---|" + "---|" * len(names) + "---|---|",
+    ]
+    for key in sorted(choice["per_metric"], key=_sort_key):
+        v = choice["per_metric"][key]
+        devs = v["deviations"][::-1]
+        cells = " | ".join(f"{d * 100:.1f}" + ("" if v["unit"] == "points" else " %") for d in devs)
+        lines.append(f"| {key} | {cells} | {v['unit']} | {v['coarsest'] or 'none'} |")
+    lines += ["", "Not converging (left out): " + ", ".join(choice["not_converging"]), ""]
+    return "\n".join(lines)
+
+
 def write_outputs(
     table: Mapping[str, dict],
     levels: Sequence[Level],
@@ -218,6 +246,9 @@ def write_outputs(
             criterion_markdown(table, levels, radius_m, substrates)
         )
         paths.append(folder / "criterion.md")
+    if len(levels) >= 3:
+        (folder / "selection.md").write_text(selection_markdown(table, levels))
+        paths.append(folder / "selection.md")
     figure(table, paths[2], radius_m)
     if any(key.split(":")[1] != "sph" for key in table):
         figure(table, paths[3], radius_m, errors=True)

@@ -200,3 +200,54 @@ def test_the_axisymmetric_study_files_are_the_joint_levels(study_file, level):
     for model in ("ancm", "ancm-rw"):
         assert study.model_overrides[model] == {"run.max_dt_s": 0.0}
         assert expected[f"{model}@run.max_dt_s"] == 0.0
+
+
+def _table(series: dict[str, list[float]]) -> dict:
+    """joint_table of metrics given coarsest first (R0/24, R0/48, R0/96)."""
+    per_level = [{k: v[i] for k, v in series.items()} for i in range(3)]
+    return joint_table(LEVELS, per_level, R0)
+
+
+def test_selected_level_is_the_finest_of_each_metrics_coarsest_within_tol():
+    from ancm_fenicsx.study.joint import selected_level
+
+    table = _table(
+        {
+            # 1 + 0.16 (dx / dx_24)^2: 16, 4, 1 % from the extrapolated 1.0 -> R0_48
+            "case1:sph:a": [1.16, 1.04, 1.01],
+            # an error 0.01 + 0.04 (dx / dx_24)^2: 4, 1, 0.25 points -> R0_24
+            "case1:ancm-rw:peak_force_error": [0.05, 0.02, 0.0125],
+            # oscillating by 20 %: not converging, left out of the rule
+            "case1:sph:b": [1.0, 1.2, 1.0],
+        }
+    )
+    names = [lv.name for lv in LEVELS[::-1]]  # finest first
+    choice = selected_level(table, names)
+    assert choice["level"] == "R0_48"
+    assert choice["per_metric"]["case1:sph:a"]["coarsest"] == "R0_48"
+    assert choice["per_metric"]["case1:sph:a"]["deviations"] == pytest.approx(
+        [0.01, 0.04, 0.16], abs=1e-9
+    )
+    pf = choice["per_metric"]["case1:ancm-rw:peak_force_error"]
+    assert pf["coarsest"] == "R0_24" and pf["unit"] == "points"
+    assert pf["deviations"] == pytest.approx([0.0025, 0.01, 0.04], abs=1e-9)
+    assert choice["not_converging"] == ["case1:sph:b"]
+
+
+def test_no_level_is_selected_when_a_converging_metric_is_off_at_the_finest():
+    from ancm_fenicsx.study.joint import selected_level
+
+    # 1 + 0.8 (dx / dx_24): p = 1, extrapolated 1.0, the finest still 20 % off
+    table = _table({"case1:sph:a": [1.8, 1.4, 1.2], "case1:sph:c": [1.16, 1.04, 1.01]})
+    choice = selected_level(table, [lv.name for lv in LEVELS[::-1]])
+    assert choice["level"] is None and choice["per_metric"]["case1:sph:a"]["coarsest"] is None
+
+
+def test_selection_markdown_states_the_level_and_each_metrics_distance():
+    from ancm_fenicsx.study.joint_report import selection_markdown
+
+    table = _table({"case1:sph:a": [1.16, 1.04, 1.01], "case1:sph:b": [1.0, 1.2, 1.0]})
+    text = selection_markdown(table, LEVELS)
+    assert text.startswith("Selected: **R0_48**")
+    assert "| case1:sph:a | 16.0 % | 4.0 % | 1.0 % | relative | R0_48 |" in text
+    assert "Not converging (left out): case1:sph:b" in text
