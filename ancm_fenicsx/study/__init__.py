@@ -15,11 +15,12 @@ module                  responsibility
 ``joint``               the joint convergence of droplet and mesh on the axisymmetric pair
 ``joint_report``        its JSON, markdown table and figure
 ``front``               the depression front at a probe: what sets the initial elevation
+``error_bar``           the 10 % limit with its resolution and GCI bars
 ======================= ==================================================================
 
 Imported here: the names of ``convergence``, ``limit``, ``comparison``; the other modules
 (``run``, ``spec``, ``study_file``, ``sweep``) load dolfinx and are imported by their path, as
-are ``joint``, ``joint_report`` and ``front``.
+are ``joint``, ``joint_report``, ``front`` and ``error_bar``.
 """
 
 from ancm_fenicsx.study import comparison, convergence, limit
