@@ -15,7 +15,8 @@ Reads (defaults in brackets):
 
 Writes into ``--out``: ``critical.json`` (per ANCM variant and metric: the 10 % limit on the
 sweep's curve, rho U0^2 / E and rho U0^2 / mu there, the GCI bar and the resolution bar of
-:mod:`ancm_fenicsx.study.error_bar`, the two whole studies' limits and the 3D study's),
+:mod:`ancm_fenicsx.study.error_bar`, the two whole studies' limits and the 3D study's; under
+``crossings``, the paper's criterion on the sweep),
 ``limits.md`` (the same as a table, printed too) and ``error_vs_E.png`` (the sweep's errors
 against E, each with the uncertainty of the nearest converged case as its error bar).
 """
@@ -131,7 +132,14 @@ def main() -> int:
     }
     out = limits_with_error_bars(curve, studies, conv, moduli, droplet, SELECTED_LEVEL_INDEX, ref)
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "critical.json").write_text(json.dumps(out, indent=2) + "\n")
+    # the paper's criterion on the same curve: where each variant's initial elevation (and
+    # largest depression) at r = 1 mm meets SPH's (study.limit.critical_modulus), as the sweep
+    crossings = {
+        v: {k: c[k] for k in ("initial_elevation", "max_depression") if k in c}
+        for v, c in curve.items()
+    }
+    doc = {**out, "crossings": crossings, "resolution": "R0/48, 62.5 um face (the sweep)"}
+    (args.out / "critical.json").write_text(json.dumps(doc, indent=2) + "\n")
     head = (
         "| variant | metric | 10 % limit (R0/48 sweep) | rho U0^2/E / rho U0^2/mu | GCI bar |"
         " whole study R0/48 / R0/24 [Pa] | resolution bar [Pa] | 3D R0/24 [Pa] |\n"
