@@ -107,3 +107,72 @@ def test_limits_with_error_bars_assembles_both_bars_and_the_elastic_numbers():
     assert stiff == pytest.approx(E_star * math.exp(u / SLOPE), rel=1e-9)
     assert e["elastic_numbers"]["rho_U0^2/E"] == pytest.approx(815.546 * 4 / E_star, rel=1e-12)
     assert e["3d_R0_24"] == {"status": "crossing", "E_limit_Pa": 1e4}
+
+
+def _critical(E_star: float) -> dict:
+    """A study's critical.json with one ANCM-RW metric crossing 10 % at E_star."""
+    lim = error_limit(E, _errors(E_star), "peak_force")
+    entry = {k: v for k, v in lim.__dict__.items() if k not in ("metric", "tol")}
+    return {"ancm-rw": {"error_limits": {"peak_force": {**entry, "tolerance": 0.1}}}}
+
+
+def test_the_converged_limit_script_writes_critical_json_and_its_table(tmp_path, monkeypatch):
+    import importlib.util
+    import json
+    import sys
+
+    from tests.conftest import REPO
+
+    folders = {}
+    for name, E_star in (("sweep", 20_000.0), ("study", 21_000.0), ("coarse", 27_000.0)):
+        folders[name] = tmp_path / name
+        folders[name].mkdir()
+        (folders[name] / "critical.json").write_text(json.dumps(_critical(E_star)))
+    ref = tmp_path / "ref"
+    ref.mkdir()
+    (ref / "critical.json").write_text(json.dumps(_critical(10_233.0)))
+    # case 3 (12 kPa) is the converged case nearest 20 kPa in log E: U = 1.25 x 0.008
+    conv = {
+        "metrics": {
+            "case3:ancm-rw:peak_force_error": {
+                "values": [0.09, 0.098, 0.14],
+                "extrapolated": 0.09,
+                "kind": "monotonic",
+            }
+        }
+    }
+    (tmp_path / "conv.json").write_text(json.dumps(conv))
+    spec = importlib.util.spec_from_file_location(
+        "converged_limit", REPO / "benchmarks" / "converged_limit.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    argv = [
+        "converged_limit.py",
+        "--sweep",
+        str(folders["sweep"]),
+        "--study",
+        str(folders["study"]),
+        "--coarse",
+        str(folders["coarse"]),
+        "--convergence",
+        str(tmp_path / "conv.json"),
+        "--reference-3d",
+        str(ref),
+        "--out",
+        str(tmp_path / "o"),
+    ]
+    monkeypatch.setattr(sys, "argv", argv)
+    assert module.main() == 0
+    doc = json.loads((tmp_path / "o" / "critical.json").read_text())
+    e = doc["ancm-rw"]["peak_force"]
+    assert e["E_limit_Pa"] == pytest.approx(20_000.0, rel=1e-9)
+    assert e["resolution_bar_Pa"] == pytest.approx(6_000.0, rel=1e-9)
+    assert e["gci"]["case"] == "case3" and e["gci"]["uncertainty"] == pytest.approx(0.01)
+    assert e["gci"]["E_range_Pa"] == pytest.approx(
+        [20_000.0 * math.exp(-0.01 / SLOPE), 20_000.0 * math.exp(0.01 / SLOPE)], rel=1e-9
+    )
+    assert e["3d_R0_24"]["E_limit_Pa"] == pytest.approx(10_233.0, rel=1e-9)
+    table = (tmp_path / "o" / "limits.md").read_text()
+    assert "| ANCM-RW | peak force (0.1 ms average) | **20,000 Pa** |" in table
+    assert (tmp_path / "o" / "error_vs_E.png").stat().st_size > 0
