@@ -14,9 +14,9 @@ Reads (defaults in brackets):
 * the 3D R0/24 study's ``critical.json`` [docs/figures/parametric-packed].
 
 Writes into ``--out``: ``critical.json`` (per ANCM variant and metric: the 10 % limit on the
-sweep's curve, rho U0^2 / E and rho U0^2 / mu there, the GCI bar and the resolution bar of
-:mod:`ancm_fenicsx.study.error_bar`, the two whole studies' limits and the 3D study's; under
-``crossings``, the paper's criterion on the sweep),
+curve of the sweep's samples and the R0/48 study's together, rho U0^2 / E and rho U0^2 / mu
+there, the GCI bar and the resolution bar of :mod:`ancm_fenicsx.study.error_bar`, the two whole
+studies' limits and the 3D study's; under ``crossings``, the paper's criterion on the sweep),
 ``limits.md`` (the same as a table, printed too) and ``error_vs_E.png`` (the sweep's errors
 against E, each with the uncertainty of the nearest converged case as its error bar).
 """
@@ -30,7 +30,11 @@ from pathlib import Path
 
 from ancm_fenicsx.config import load_case
 from ancm_fenicsx.study.comparison import ERROR_METRICS
-from ancm_fenicsx.study.error_bar import limits_with_error_bars, nearest_case_uncertainty
+from ancm_fenicsx.study.error_bar import (
+    limits_with_error_bars,
+    merge_error_curves,
+    nearest_case_uncertainty,
+)
 from ancm_fenicsx.study.limit import ErrorLimit
 
 REPO = Path(__file__).resolve().parents[1]
@@ -115,11 +119,14 @@ def main() -> int:
     p.add_argument("--reference-3d", type=Path, default=REPO / "docs/figures/parametric-packed")
     p.add_argument("--out", type=Path, default=REPO / "docs/figures/study-converged")
     args = p.parse_args()
-    curve = _read(args.sweep / "critical.json")
+    sweep = _read(args.sweep / "critical.json")
     studies = {
         "R0_48": _read(args.study / "critical.json"),
         "R0_24": _read(args.coarse / "critical.json"),
     }
+    # the curve: the sweep's samples with the whole study's at the same resolution (the same
+    # configuration; a run missing from one, e.g. stopped on the energy check, may be in the other)
+    curve = merge_error_curves(sweep, studies["R0_48"])
     conv = _read(args.convergence)["metrics"]
     ref = _read(args.reference_3d / "critical.json")
     cases = {c: load_case(REPO / "cases" / f"{c}.toml") for c in CASES}
@@ -136,9 +143,13 @@ def main() -> int:
     # largest depression) at r = 1 mm meets SPH's (study.limit.critical_modulus), as the sweep
     crossings = {
         v: {k: c[k] for k in ("initial_elevation", "max_depression") if k in c}
-        for v, c in curve.items()
+        for v, c in sweep.items()
     }
-    doc = {**out, "crossings": crossings, "resolution": "R0/48, 62.5 um face (the sweep)"}
+    doc = {
+        **out,
+        "crossings": crossings,
+        "resolution": "R0/48, 62.5 um face: the sweep's and the whole study's samples",
+    }
     (args.out / "critical.json").write_text(json.dumps(doc, indent=2) + "\n")
     head = (
         "| variant | metric | 10 % limit (R0/48 sweep) | rho U0^2/E / rho U0^2/mu | GCI bar |"

@@ -32,6 +32,7 @@ __all__ = [
     "gci_range",
     "level_uncertainty",
     "limits_with_error_bars",
+    "merge_error_curves",
     "nearest_case_uncertainty",
 ]
 
@@ -101,6 +102,46 @@ def gci_range(
         lim.E_limit_Pa if lim is not None and lim.status == "crossing" else None
         for lim in (soft, stiff)
     )
+
+
+def merge_error_curves(
+    *criticals: Mapping[str, Any], rel_tol: float = 1e-9, tol: float = ERROR_TOLERANCE
+) -> dict[str, dict[str, Any]]:
+    """One error curve per ANCM variant and metric from the samples of several studies'
+    ``critical.json`` (runs of one configuration: the fine sweep and the whole study at the
+    same resolution), and its 10 % limit (:func:`~ancm_fenicsx.study.limit.error_limit`).
+
+    A modulus sampled by two studies must carry the same error (the same run, made twice);
+    a metric undefined in one study (a message instead of samples) stays undefined.
+
+    Raises:
+        ValueError: if two studies disagree at a shared modulus by more than ``rel_tol``.
+    """
+    out: dict[str, dict[str, Any]] = {}
+    for variant in dict.fromkeys(v for c in criticals for v in c):
+        merged: dict[str, Any] = {}
+        for critical in criticals:
+            for metric, lim in critical.get(variant, {}).get("error_limits", {}).items():
+                if not isinstance(lim, Mapping) or isinstance(merged.get(metric), str):
+                    merged[metric] = lim if not isinstance(lim, Mapping) else merged.get(metric)
+                    continue
+                samples = merged.setdefault(metric, {})
+                for E, e in zip(lim["E_Pa"], lim["errors"], strict=True):
+                    if E in samples and not math.isclose(samples[E], e, rel_tol=rel_tol):
+                        raise ValueError(
+                            f"{variant} {metric}: the studies differ at E = {E:,.0f} Pa "
+                            f"({samples[E]:.6g} and {e:.6g})"
+                        )
+                    samples[E] = e
+        out[variant] = {"error_limits": {}}
+        for metric, samples in merged.items():
+            if not isinstance(samples, Mapping):
+                out[variant]["error_limits"][metric] = samples
+                continue
+            lim = error_limit(list(samples), list(samples.values()), metric, tol)
+            entry = {k: v for k, v in lim.__dict__.items() if k not in ("metric", "tol")}
+            out[variant]["error_limits"][metric] = {**entry, "tolerance": tol}
+    return out
 
 
 def _limit_of(critical: Mapping[str, Any] | None, variant: str, metric: str) -> dict[str, Any]:

@@ -124,7 +124,8 @@ def test_the_converged_limit_script_writes_critical_json_and_its_table(tmp_path,
     from tests.conftest import REPO
 
     folders = {}
-    for name, E_star in (("sweep", 20_000.0), ("study", 21_000.0), ("coarse", 27_000.0)):
+    # the sweep and the study at one resolution share their runs' errors (one curve)
+    for name, E_star in (("sweep", 20_000.0), ("study", 20_000.0), ("coarse", 27_000.0)):
         folders[name] = tmp_path / name
         folders[name].mkdir()
         (folders[name] / "critical.json").write_text(json.dumps(_critical(E_star)))
@@ -167,7 +168,7 @@ def test_the_converged_limit_script_writes_critical_json_and_its_table(tmp_path,
     doc = json.loads((tmp_path / "o" / "critical.json").read_text())
     e = doc["ancm-rw"]["peak_force"]
     assert e["E_limit_Pa"] == pytest.approx(20_000.0, rel=1e-9)
-    assert e["resolution_bar_Pa"] == pytest.approx(6_000.0, rel=1e-9)
+    assert e["resolution_bar_Pa"] == pytest.approx(7_000.0, rel=1e-9)
     assert e["gci"]["case"] == "case3" and e["gci"]["uncertainty"] == pytest.approx(0.01)
     assert e["gci"]["E_range_Pa"] == pytest.approx(
         [20_000.0 * math.exp(-0.01 / SLOPE), 20_000.0 * math.exp(0.01 / SLOPE)], rel=1e-9
@@ -176,3 +177,30 @@ def test_the_converged_limit_script_writes_critical_json_and_its_table(tmp_path,
     table = (tmp_path / "o" / "limits.md").read_text()
     assert "| ANCM-RW | peak force (0.1 ms average) | **20,000 Pa** |" in table
     assert (tmp_path / "o" / "error_vs_E.png").stat().st_size > 0
+
+
+def test_merged_curves_locate_the_limit_from_both_studies_samples():
+    from ancm_fenicsx.study.error_bar import merge_error_curves
+
+    e = _errors(11_000.0)
+    # the sweep lost the samples next to the limit (runs that did not complete) ...
+    gap = [i for i, x in enumerate(E) if not 8_000.0 < x < 16_000.0]
+    sweep = {"E_Pa": [E[i] for i in gap], "errors": [e[i] for i in gap], "status": "crossing"}
+    # ... the study has one there, and one shared with the sweep (the same run)
+    E_study = [1.0e6, 12_000.0, 10_000.0]
+    study = {"E_Pa": E_study, "errors": list(0.10 + SLOPE * np.log(11_000.0 / np.array(E_study)))}
+    merged = merge_error_curves(
+        {"ancm-rw": {"error_limits": {"peak_force": sweep}}},
+        {"ancm-rw": {"error_limits": {"peak_force": study, "l2": "undefined at 4,000 Pa"}}},
+    )["ancm-rw"]["error_limits"]
+    lim = merged["peak_force"]
+    assert len(lim["E_Pa"]) == len(gap) + 2 and lim["E_Pa"][0] == 1.0e6
+    assert lim["bracket_Pa"] == (10_000.0, 12_000.0)
+    assert lim["E_limit_Pa"] == pytest.approx(11_000.0, rel=1e-9)
+    assert merged["l2"] == "undefined at 4,000 Pa"
+    with pytest.raises(ValueError, match="differ at E = 1,000,000 Pa"):
+        bad = {**study, "errors": [study["errors"][0] + 0.01, *study["errors"][1:]]}
+        merge_error_curves(
+            {"ancm-rw": {"error_limits": {"peak_force": sweep}}},
+            {"ancm-rw": {"error_limits": {"peak_force": bad}}},
+        )
