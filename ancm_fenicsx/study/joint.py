@@ -71,10 +71,10 @@ class Level:
 
         The cap is the coupling's bound, not the solid's: the penalty contact acts across
         d_c = dx / 2, so its time scale d_c / U0 halves with dx, and at a fixed cap the finer
-        levels' contact is the less resolved. The R0/24 value is the largest halving of 0.5 us
-        at which every run of the study completes (case 5 at R0/48 gains energy at 0.5 us,
-        case 4 at R0/48 at 0.25 us, the droplet on 1 MPa at R0/24 at its 0.254 us stable
-        step; each completes at half the step: docs/convergence.md).
+        levels' contact is the less resolved. The R0/24 value is half the 3D study's 0.5 us (the
+        droplet on 1 MPa at R0/24 gains energy at its 0.254 us stable step and completes at
+        0.25 us); the ring droplet's late failures come and go with the step and no cap removes
+        them (docs/convergence.md).
         The ANCM variants have no contact and step at 0.9 of their stable step
         (:func:`level_overrides`).
         """
