@@ -358,6 +358,7 @@ def fig_error_limits(
     metrics += sorted({m for v in limits.values() for m in v} - set(metrics))
     fig, axes = S.panels(len(metrics), 2, height_in=2.0, legend_rows=2)
     bars = error_bars or {}
+    lowest = np.inf
     for ax, metric in zip(axes, metrics, strict=True):
         found = {v: f[metric] for v, f in limits.items() if metric in f}
         for variant, el in found.items():
@@ -365,7 +366,10 @@ def fig_error_limits(
             err = np.abs(np.asarray(el.errors, float)) * 100
             err = np.where(err > 0, err, np.nan)  # (log axis)
             yerr = bars.get(variant, {}).get(metric)
-            yerr = None if yerr is None else np.asarray(yerr, float) * 100
+            if yerr is not None:  # a log axis: the lower bar stops short of zero
+                up = np.asarray(yerr, float) * 100
+                yerr = np.vstack([np.minimum(up, 0.999 * np.nan_to_num(err)), up])
+            lowest = min(lowest, np.nanmin(err, initial=np.inf))
             ax.errorbar(
                 el.E_Pa,
                 err,
@@ -390,6 +394,8 @@ def fig_error_limits(
         ax.set_xscale("log")
         _percent_log_axis(ax)
         ax.set_title(_limit_title(metric, found))
+    if np.isfinite(lowest):  # shared y: every sample in view, not only the bars' ends
+        axes[0].set_ylim(bottom=0.5 * lowest)
     S.label_axes(axes, S.LABELS["E"], S.LABELS["error"])
     fig.suptitle("Error of each ANCM variant against SPH, per metric")
     handles, labels = S.unique_handles(axes)
