@@ -172,12 +172,15 @@ def coarsest_converged(
     tol: float,
     skip: tuple[str, ...] = (),
     size_key: str = "dx_m",
+    absolute: tuple[str, ...] = (),
 ) -> dict:
     """The coarsest spacing converged to ``tol`` for every metric that converges.
 
     Per metric (of ``results = {name: convergence_table(..., size_key=size_key)}``, metrics
     whose name ends with one of ``skip`` left out): the coarsest spacing that, with every finer one,
-    lies within ``tol`` of the metric's :func:`reference_value`. The selected spacing is the
+    lies within ``tol`` of the metric's :func:`reference_value`, relative to it, or for a metric
+    whose name ends with one of ``absolute`` (a fraction already, e.g. an error) by the
+    difference itself. The selected spacing is the
     finest of those; the metrics with none are listed with the reason (not converged at the
     finest spacing run), and ``every_metric_converged`` says whether there are any.
     """
@@ -191,7 +194,8 @@ def coarsest_converged(
             if ref is None:
                 unconverged[key] = basis
                 continue
-            errors = [abs(v - ref) / abs(ref) for v in e["values"]]
+            scale = 1.0 if absolute and metric.endswith(absolute) else abs(ref)
+            errors = [abs(v - ref) / scale for v in e["values"]]
             ok = None
             for dx, err in zip(e[size_key], errors, strict=True):  # finest first
                 if err >= tol:

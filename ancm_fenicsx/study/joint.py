@@ -21,7 +21,11 @@ from typing import Any
 
 from ancm_fenicsx.io.results import RunResult
 from ancm_fenicsx.study.comparison import error_values
-from ancm_fenicsx.study.convergence import convergence_table, reference_value
+from ancm_fenicsx.study.convergence import (
+    coarsest_converged,
+    convergence_table,
+    reference_value,
+)
 from ancm_fenicsx.study.front import front_metrics
 from ancm_fenicsx.study.limit import probe_metric
 
@@ -248,20 +252,15 @@ def joint_table(
     return table
 
 
-def _deviations(key: str, entry: Mapping[str, Any], tol: float) -> tuple[list[float], str] | None:
-    """Each level's distance from the metric's reference value (finest first), and its unit;
-    None if the metric does not converge (:func:`~ancm_fenicsx.study.convergence.
-    reference_value`, or differences growing)."""
-    if len(entry.get("values", ())) < 3 or not all(map(math.isfinite, entry["values"])):
-        return None
-    if verdict(entry, tol).startswith(("not converged", "two grids", "1 grid", "2 grids")):
-        return None
-    ref, _ = reference_value(dict(entry), tol)
-    if ref is None:
-        return None
-    if key.endswith("_error"):  # an error is a fraction already: its distance in points
-        return [abs(v - ref) for v in entry["values"]], "points"
-    return [abs(v - ref) / abs(ref) for v in entry["values"]], "relative"
+def _has_reference(entry: Mapping[str, Any], tol: float) -> bool:
+    """Three finite values whose differences do not grow and a reference value
+    (:func:`~ancm_fenicsx.study.convergence.reference_value`): a metric that converges."""
+    f = list(entry.get("values", ()))
+    if len(f) < 3 or not all(map(math.isfinite, f)):
+        return False
+    if entry.get("kind") == "monotonic" and abs(f[0] - f[1]) >= abs(f[1] - f[2]):
+        return False  # differences growing (finest first), as verdict says
+    return reference_value(dict(entry), tol)[0] is not None
 
 
 def selected_level(
@@ -269,7 +268,8 @@ def selected_level(
 ) -> dict[str, Any]:
     """The coarsest level at which every converging metric of :func:`joint_table` is within
     ``tol`` of its reference value (extrapolated, or the finest of an oscillation within
-    ``tol``), and at every finer level.
+    ``tol``), and at every finer level
+    (:func:`~ancm_fenicsx.study.convergence.coarsest_converged`).
 
     The coupled droplet's metrics are judged relative to their reference; the ANCM variants'
     errors (keys ending ``_error``, fractions) by their distance in points, ``tol`` = 0.05
@@ -278,23 +278,21 @@ def selected_level(
     "per_metric": {key: {"coarsest": name, "deviations": [...], "unit": ...}},
     "not_converging": [keys]}``.
     """
+    converging = {k: e for k, e in table.items() if _has_reference(e, tol)}
+    choice = coarsest_converged({"joint": converging}, tol, absolute=("_error",))
     per_metric: dict[str, dict[str, Any]] = {}
-    not_converging: list[str] = []
-    for key, entry in table.items():
-        found = _deviations(key, entry, tol)
-        if found is None:
-            not_converging.append(key)
-            continue
-        devs, unit = found
+    for key, entry in converging.items():
+        found = choice["per_metric"].get(f"joint:{key}")
         coarsest = None
-        for name, d in zip(names, devs, strict=False):  # finest first
-            if d > tol:
-                break
-            coarsest = name
+        if found is not None:
+            coarsest = names[list(entry["dx_m"]).index(found["dx_m"])]
+        ref = reference_value(dict(entry), tol)[0]
+        unit = "points" if key.endswith("_error") else "relative"
+        scale = 1.0 if unit == "points" else abs(ref)
+        devs = [abs(v - ref) / scale for v in entry["values"]]
         per_metric[key] = {"coarsest": coarsest, "deviations": devs, "unit": unit}
-    ranks = {n: i for i, n in enumerate(names)}
-    worst = [v["coarsest"] for v in per_metric.values()]
     level = None
-    if per_metric and None not in worst:
-        level = min(worst, key=lambda n: ranks[n])  # the finest of the per-metric coarsest
-    return {"level": level, "per_metric": per_metric, "not_converging": sorted(not_converging)}
+    if per_metric and not choice["unconverged"]:
+        level = names[list(next(iter(converging.values()))["dx_m"]).index(choice["dx_m"])]
+    not_converging = sorted(set(table) - set(converging))
+    return {"level": level, "per_metric": per_metric, "not_converging": not_converging}
