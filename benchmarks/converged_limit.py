@@ -35,7 +35,7 @@ from ancm_fenicsx.study.error_bar import (
     merge_error_curves,
     nearest_case_uncertainty,
 )
-from ancm_fenicsx.study.limit import ErrorLimit
+from ancm_fenicsx.study.figures import stored_limits
 
 REPO = Path(__file__).resolve().parents[1]
 #: the joint convergence's cases (benchmarks/joint_convergence.py) and the selected level
@@ -47,20 +47,6 @@ def _read(path: Path) -> dict:
     if not path.is_file():
         sys.exit(f"converged_limit: {path} not found (run the command its --help names)")
     return json.loads(path.read_text())
-
-
-def _error_limit(metric: str, v: dict) -> ErrorLimit:
-    """An ErrorLimit from its critical.json form."""
-    return ErrorLimit(
-        metric=metric,
-        tol=v.get("tolerance", 0.1),
-        status=v["status"],
-        E_limit_Pa=v.get("E_limit_Pa"),
-        bracket_Pa=tuple(v["bracket_Pa"]) if v.get("bracket_Pa") else None,
-        E_Pa=tuple(v["E_Pa"]),
-        errors=tuple(v["errors"]),
-        within_again_Pa=tuple(v.get("within_again_Pa", ())),
-    )
 
 
 def _pa(x: float | None) -> str:
@@ -162,14 +148,7 @@ def main() -> int:
     print(text)
     from ancm_fenicsx.plots.study import fig_error_limits
 
-    limits = {
-        v: {
-            m: _error_limit(m, lim)
-            for m, lim in c.get("error_limits", {}).items()
-            if isinstance(lim, dict)
-        }
-        for v, c in curve.items()
-    }
+    limits = {v: stored_limits(c) for v, c in curve.items()}
     fig = fig_error_limits(
         limits, args.out / "error_vs_E.png", error_bars=_error_bars(curve, conv, moduli)
     )

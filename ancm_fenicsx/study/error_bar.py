@@ -122,8 +122,10 @@ def merge_error_curves(
         merged: dict[str, Any] = {}
         for critical in criticals:
             for metric, lim in critical.get(variant, {}).get("error_limits", {}).items():
-                if not isinstance(lim, Mapping) or isinstance(merged.get(metric), str):
-                    merged[metric] = lim if not isinstance(lim, Mapping) else merged.get(metric)
+                if isinstance(merged.get(metric), str):
+                    continue  # undefined in an earlier study: stays so
+                if not isinstance(lim, Mapping):
+                    merged[metric] = lim
                     continue
                 samples = merged.setdefault(metric, {})
                 for E, e in zip(lim["E_Pa"], lim["errors"], strict=True):

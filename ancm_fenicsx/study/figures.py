@@ -24,7 +24,7 @@ from ancm_fenicsx.study.limit import (
     error_limits,
 )
 
-__all__ = ["FORCE_FIGURES", "figures_from_critical", "make_figures"]
+__all__ = ["FORCE_FIGURES", "figures_from_critical", "make_figures", "stored_limits"]
 
 
 #: file-name stem of each model's Figs. 9/10 (contact force of every case)
@@ -173,7 +173,7 @@ def _error_limits(both, say) -> tuple[dict, dict[str, ErrorLimit]]:
     return result, {m: el for m, el in found.items() if isinstance(el, ErrorLimit)}
 
 
-def _stored_limits(variant_json: dict) -> dict[str, ErrorLimit]:
+def stored_limits(variant_json: dict) -> dict[str, ErrorLimit]:
     """``critical.json``'s error limits of one variant back into :class:`ErrorLimit` objects."""
     out = {}
     for metric, v in variant_json.get("error_limits", {}).items():
@@ -199,7 +199,7 @@ def figures_from_critical(out: Path, say=print) -> list[Path]:
     critical = json.loads((Path(out) / "critical.json").read_text())
     written, by_variant = [], {}
     for variant, c in critical.items():
-        by_variant[variant] = _stored_limits(c)
+        by_variant[variant] = stored_limits(c)
         values, found = {}, {}
         for metric in ("initial_elevation", "max_depression"):
             m = c.get(metric)
