@@ -42,8 +42,8 @@ from numba import njit, prange
 
 from . import (
     _cache,  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
-    threads,  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
 )
+from .threads import sized_call  # (also sizes numba's pool before the first parallel loop)
 
 __all__ = ["kick", "drift", "update_density", "add_external_force", "permute"]
 
@@ -74,7 +74,7 @@ def kick(
         acc_m_s2: Accelerations (m/s^2), shape (N, 3).
         half_dt_s: Half the time step (s).
     """
-    _axpy3(v_m_s, float(half_dt_s), acc_m_s2)
+    sized_call(v_m_s.shape[0], _axpy3, v_m_s, float(half_dt_s), acc_m_s2)
 
 
 def drift(x_m: npt.NDArray[np.float64], v_m_s: npt.NDArray[np.float64], dt_s: float) -> None:
@@ -85,7 +85,7 @@ def drift(x_m: npt.NDArray[np.float64], v_m_s: npt.NDArray[np.float64], dt_s: fl
         v_m_s: Half-step velocities (m/s), shape (N, 3).
         dt_s: Time step (s).
     """
-    _axpy3(x_m, float(dt_s), v_m_s)
+    sized_call(x_m.shape[0], _axpy3, x_m, float(dt_s), v_m_s)
 
 
 def update_density(
@@ -98,7 +98,7 @@ def update_density(
         drho_kg_m3_s: Density rates (kg/m^3/s) at the drifted state, shape (N,).
         dt_s: Time step (s).
     """
-    _axpy1(rho_kg_m3, float(dt_s), drho_kg_m3_s)
+    sized_call(rho_kg_m3.shape[0], _axpy1, rho_kg_m3, float(dt_s), drho_kg_m3_s)
 
 
 @njit(cache=True, parallel=True)
@@ -128,7 +128,10 @@ def add_external_force(
         with_force: Whether to add ``F / m``.
         gravity_m_s2: Body acceleration along ``+z`` (m/s^2); ``0.0`` adds nothing.
     """
-    _add_external(acc_m_s2, force_N, mass_kg, bool(with_force), float(gravity_m_s2))
+    sized_call(
+        acc_m_s2.shape[0], _add_external, acc_m_s2, force_N, mass_kg, bool(with_force),
+        float(gravity_m_s2),
+    )  # fmt: skip
 
 
 @njit(cache=True)

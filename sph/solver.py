@@ -49,6 +49,7 @@ from .integrator import add_external_force, drift, kick, permute, update_density
 from .kernel import KERNEL_SUPPORT_RADIUS
 from .nnps import VerletLists
 from .parameters import SPHParameters
+from .threads import sized_call
 
 __all__ = ["SPHParameters", "DropletSolver", "ExternalForce"]
 
@@ -398,7 +399,10 @@ class DropletSolver(_DropletDiagnostics, _DropletCheckpoints):
             continuity_records_into(self._particles, rec)
             continuity_pass(self._particles, self._nl, c, rec, s2, self._pairs)
             self._pairs_fresh = True
-        pressures_into(self.rho_kg_m3, self.rho0_kg_m3, self.c0_m_s, self._p)
+        sized_call(
+            self._p.shape[0], pressures_into, self.rho_kg_m3, self.rho0_kg_m3, self.c0_m_s,
+            self._p,
+        )  # fmt: skip
         momentum_records_into(self._particles, self._p, rec)
         self._momentum_pass(
             self._particles, self._pairs, self._momentum_constants, rec, self.acc_m_s2

@@ -95,6 +95,7 @@ import numpy.typing as npt
 from numba import njit, prange
 
 from .. import _cache  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
+from ..threads import sized_call
 from .kernel import wendland_c2_2d_gradient_constant, wendland_c2_2d_gradient_factor
 
 __all__ = [
@@ -221,7 +222,10 @@ def smoothing_lengths_into(
         h_max_m: Upper bound (m): ``eta dx``, what the Verlet lists are built for.
         out: Output (m), shape (N,).
     """
-    _smoothing_lengths(x_m, rho_kg_m3, mass_kg, float(smoothing_ratio), float(h_max_m), out)
+    sized_call(
+        x_m.shape[0], _smoothing_lengths, x_m, rho_kg_m3, mass_kg, float(smoothing_ratio),
+        float(h_max_m), out,
+    )  # fmt: skip
 
 
 def continuity_rates_into(

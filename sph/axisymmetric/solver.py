@@ -23,6 +23,7 @@ from ..droplet import ParticleSet
 from ..equations import pressures_into
 from ..parameters import TENSILE_CORRECTIONS
 from ..solver import DropletSolver, SPHParameters
+from ..threads import sized_call
 from .droplet import make_axisymmetric_droplet
 from .equations import (
     AxisymmetricConstants,
@@ -162,7 +163,10 @@ class AxisymmetricDropletSolver(DropletSolver):
         if not self._pairs_fresh:
             self._ensure_neighbours()
         self._update_smoothing_lengths()  # (of the updated densities)
-        pressures_into(self.rho_kg_m3, self.rho0_kg_m3, self.c0_m_s, self._p)
+        sized_call(
+            self._p.shape[0], pressures_into, self.rho_kg_m3, self.rho0_kg_m3, self.c0_m_s,
+            self._p,
+        )  # fmt: skip
         if self._cut_tension:  # (tensile_correction = "pressure-cutoff": the force of max(p, 0))
             np.maximum(self._p, 0.0, out=self._p)
         momentum_rates_into(

@@ -239,3 +239,47 @@ def test_the_thread_pool_is_the_cores_this_process_may_use():
         assert n <= (os.cpu_count() or 1)  # never more threads than cores
     finally:
         numba.set_num_threads(before)
+
+
+@numba.njit(parallel=True)
+def _threads_seen(out):
+    for i in numba.prange(out.shape[0]):
+        out[i] = numba.get_num_threads()
+
+
+@pytest.mark.parametrize("n", [1_000, threads.PARALLEL_MIN_ITEMS])
+def test_sized_call_runs_small_loops_on_one_thread(n):
+    # Below PARALLEL_MIN_ITEMS the loop sees one thread, at it the pool's; either way the
+    # caller's thread count is restored, also when the kernel raises.
+    before = numba.get_num_threads()
+    out = np.zeros(n, dtype=np.int64)
+    threads.sized_call(n, _threads_seen, out)
+    assert set(out) == {1 if n < threads.PARALLEL_MIN_ITEMS else before}
+    assert numba.get_num_threads() == before
+    with pytest.raises(numba.core.errors.TypingError):
+        threads.sized_call(n, _threads_seen, "not an array")
+    assert numba.get_num_threads() == before
+
+
+@pytest.mark.parametrize("n", [6_435, threads.PARALLEL_MIN_ITEMS])
+def test_the_integrator_gives_the_same_bits_on_one_thread_and_on_the_pool(n):
+    # The element-wise updates read and write item i only: one thread (sized_call below the
+    # threshold) and the pool (numba.set_num_threads on the whole call) agree bit for bit.
+    rng = np.random.default_rng(n)
+    v0, a = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+    rho0, drho = rng.random(n), rng.random(n)
+    before = numba.get_num_threads()
+    results = []
+    for t in (1, before):
+        numba.set_num_threads(t)
+        try:
+            v, x, rho = v0.copy(), v0.copy() * 2.0, rho0.copy()
+            integrator.kick(v, a, 0.37e-6)
+            integrator.drift(x, v, 0.74e-6)
+            integrator.update_density(rho, drho, 0.74e-6)
+            integrator.add_external_force(v, a, rho0 + 1.0, True, 9.81)
+            results.append((v, x, rho))
+        finally:
+            numba.set_num_threads(before)
+    for one, pool in zip(*results, strict=True):
+        assert np.array_equal(one, pool)
