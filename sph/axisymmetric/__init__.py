@@ -10,6 +10,8 @@ equations, mirror particles across the axis and a 2D Wendland C2 kernel. Modules
   terms and the mirror particles,
 * :mod:`sph.axisymmetric.droplet` - the initial droplet (concentric semicircular arcs),
 * :mod:`sph.axisymmetric.solver` - :class:`AxisymmetricDropletSolver`,
+* :mod:`sph.axisymmetric.support_lists` - the Verlet lists' entries within each pair's
+  support, the lists the rate passes read,
 * :mod:`sph.axisymmetric.contact` - ring / segment penalty contact,
 * :mod:`sph.axisymmetric.rigid` - :func:`run_rigid_wall_axisymmetric`,
 * :mod:`sph.axisymmetric.coupling` - :class:`SegmentCoupling`, the sub-cycling against a

@@ -32,6 +32,7 @@ from .equations import (
     reflect_at_axis,
     smoothing_lengths_into,
 )
+from .support_lists import SUPPORT_SKIN_RATIO, SupportLists
 
 __all__ = ["AxisymmetricDropletSolver", "SMOOTHING_OPTIONS"]
 
@@ -89,6 +90,7 @@ class AxisymmetricDropletSolver(DropletSolver):
         self._cut_tension = params.tensile_correction == "pressure-cutoff"
         self.n_reflected = 0
         super().__init__(particles, density_kg_m3, kinematic_viscosity_m2_s, params)
+        self._support = SupportLists(self.n_particles, SUPPORT_SKIN_RATIO * self.h_m)
         self.reference_mass_kg = self.rho0_kg_m3 * self.dx_m**3
         self.contact_law = params.contact_law(self.reference_mass_kg)
         self._contact_dt_s = self.contact_law.stable_time_step_s(self.reference_mass_kg)
@@ -139,13 +141,14 @@ class AxisymmetricDropletSolver(DropletSolver):
         self.n_reflected += reflect_at_axis(self.x_m, self.v_m_s)
         self._ensure_neighbours()
         self._update_smoothing_lengths()
+        nbr, count = self._support.lists_for(self.x_m, self.h_i_m, self._lists)
         continuity_rates_into(
             self.x_m,
             self.v_m_s,
             self.rho_kg_m3,
             self.mass_kg,
-            self._lists.nbr,
-            self._lists.count,
+            nbr,
+            count,
             self.h_i_m,
             self._axi,
             self.drho_kg_m3_s,
@@ -169,19 +172,31 @@ class AxisymmetricDropletSolver(DropletSolver):
         )  # fmt: skip
         if self._cut_tension:  # (tensile_correction = "pressure-cutoff": the force of max(p, 0))
             np.maximum(self._p, 0.0, out=self._p)
+        nbr, count = self._support.lists_for(self.x_m, self.h_i_m, self._lists)
         momentum_rates_into(
             self.x_m,
             self.v_m_s,
             self.rho_kg_m3,
             self._p,
             self.mass_kg,
-            self._lists.nbr,
-            self._lists.count,
+            nbr,
+            count,
             self.h_i_m,
             self._axi,
             self.acc_m_s2,
         )
         self._add_external_force(external_force_N is not None)
+
+    def restore_state(self, saved) -> None:
+        """:meth:`sph.DropletSolver.restore_state`; the support lists are filtered again."""
+        super().restore_state(saved)
+        self._support.invalidate()
+
+    @property
+    def n_support_filterings(self) -> int:
+        """How often the rate passes' lists were filtered by ``h_ij``
+        (:mod:`sph.axisymmetric.support_lists`)."""
+        return self._support.n_filterings
 
     def _limiting_h_m(self) -> float:
         """The smallest ``h_i`` (m): the time-step limits are those of the finest ring."""
