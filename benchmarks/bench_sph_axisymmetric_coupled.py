@@ -10,7 +10,9 @@ thread (``NUMBA_NUM_THREADS=1``) and one MPI rank, numba's disk cache in a tempo
 * ``R0/24 warm``: the same in the next process, which loads every kernel from the cache;
 * ``R0/64 warm``: the same at R0/64 on the 31.25 um face (``sph.dx_m = 2.34375e-5``,
   ``substrate.h_top_m = 3.125e-5``), the cache warm, once per ``--threads`` count (default 1;
-  the droplet's passes are numba ``prange`` loops, the FE substrate one rank);
+  the droplet's passes are numba ``prange`` loops, the FE substrate one rank); with
+  ``--baseline-tree PATH`` the same rows of another checkout's packages follow (their own
+  cache, filled first), the baseline measured in the same run;
 * ``3D cold`` and ``3D warm``: the 3D coupled droplet (R0/24 packed droplet on the 3D
   substrate, the case as it is) over the window ``--t-end-3d`` (0.3 ms), cold then warm,
   for its cost per particle-step measured in the same run.
@@ -112,12 +114,17 @@ def _child(case_path: str, overrides: list[str]) -> None:
 
 
 def _row(
-    label: str, args: argparse.Namespace, overrides: list[str], cache_dir: str, threads: int = 1
+    label: str,
+    args: argparse.Namespace,
+    overrides: list[str],
+    cache_dir: str,
+    threads: int = 1,
+    tree: Path = REPO,
 ) -> dict:
-    """Run one row in a fresh process with ``threads`` numba threads; returns its figures with
-    the process's wall time."""
+    """Run one row in a fresh process with ``threads`` numba threads and the packages of the
+    checkout ``tree``; returns its figures with the process's wall time."""
     env = dict(os.environ, NUMBA_NUM_THREADS=str(threads), NUMBA_CACHE_DIR=cache_dir)
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(tree), env.get("PYTHONPATH")]))
     cmd = [sys.executable, __file__, "--child", "--case", args.case, "--set", *overrides]
     t, before = time.perf_counter(), _children_cpu_s()
     done = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
@@ -129,6 +136,14 @@ def _row(
     row.update(label=label, process_s=process_s, process_cpu_s=process_cpu_s)
     _print(row)
     return row
+
+
+def _r64_rows(name: str, args: argparse.Namespace, axi: list[str], cache: str, tree: Path):
+    """The R0/64 rows of checkout ``tree``, one per ``--threads`` count."""
+    return [
+        _row(name + (f", {n} threads" if n > 1 else ""), args, [*axi, *FINE], cache, n, tree)
+        for n in args.threads
+    ]
 
 
 def _children_cpu_s() -> float:
@@ -164,6 +179,10 @@ def main() -> None:
     ap.add_argument(
         "--threads", type=int, nargs="+", default=[1], help="numba threads of the R0/64 rows"
     )
+    ap.add_argument(
+        "--baseline-tree", type=Path, default=None,
+        help="another checkout of the package: its R0/64 rows too, after this one's",
+    )  # fmt: skip
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
@@ -189,9 +208,12 @@ def main() -> None:
             if "r24" not in args.rows:  # fill the cache first: the R0/64 rows are warm
                 fill = [*AXISYMMETRIC, "run.end_time_s=1e-4"]
                 _row("(cache fill: R0/24, 0.1 ms)", args, fill, cache)
-            for n in args.threads:
-                label = "axisymmetric R0/64 warm" + (f", {n} threads" if n > 1 else "")
-                rows.append(_row(label, args, [*axi, *FINE], cache, n))
+            rows += _r64_rows("axisymmetric R0/64 warm", args, axi, cache, REPO)
+            if args.baseline_tree is not None:
+                base = Path(cache) / "baseline"
+                fill = [*AXISYMMETRIC, "run.end_time_s=1e-4"]
+                _row("(baseline cache fill)", args, fill, str(base), 1, args.baseline_tree)
+                rows += _r64_rows("baseline R0/64 warm", args, axi, str(base), args.baseline_tree)
     for r in rows:
         print(
             f"{r['label']}: status {r['status']}, 0.1 ms-averaged peak {r['peak_N']:.5f} N at "
