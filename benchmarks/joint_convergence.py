@@ -19,7 +19,9 @@ Then, for every metric (:mod:`ancm_fenicsx.study.joint`): the values per level, 
 order, the Richardson-extrapolated value and the GCI of the three levels, or "not converged"
 with the reason, into ``FIGURES/convergence.json``, ``FIGURES/convergence.md`` and
 ``FIGURES/convergence.png`` (each metric against dx, with its extrapolated value). The analysis
-reads every level whose runs exist, so it also reports a partial set ("2 grids only").
+reads every level and every case (cases 1, 3, 5 and those of ``--cases``) whose runs exist, so
+a call that adds one case's level keeps the others in the tables, and a partial set is
+reported as such ("2 grids only").
 """
 
 from __future__ import annotations
@@ -104,13 +106,14 @@ def main(argv: list[str] | None = None) -> int:
     levels = [lv for lv in LEVELS if lv.radii_per_dx in args.levels]
     if not args.analyse_only:
         run_levels(args, levels)
-    found, metrics = read_levels(Path(args.out), list(LEVELS), args.cases)
+    cases = list(dict.fromkeys([*CASES, *args.cases]))  # (every case run so far, not just these)
+    found, metrics = read_levels(Path(args.out), list(LEVELS), cases)
     if not found:
         print("[joint] no coupled runs to analyse", flush=True)
         return 1
-    radius = _radius(Path(args.out), found[0], args.cases)
+    radius = _radius(Path(args.out), found[0], cases)
     table = joint_table(found, metrics, radius)
-    substrates = _substrates(Path(args.out), found, args.cases)
+    substrates = _substrates(Path(args.out), found, cases)
     for path in write_outputs(table, found, radius, Path(args.figures), substrates):
         print(f"[joint] wrote {path}", flush=True)
     return 0

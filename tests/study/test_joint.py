@@ -115,6 +115,21 @@ def test_the_script_tables_synthetic_runs(tmp_path, n_levels):
     assert "| 0.1 ms-avg. initial elevation r = 1 mm [um] |" in md
 
 
+def test_the_script_tables_every_case_run_not_only_those_named(tmp_path):
+    # runs of case 1 (three levels) and case 5 (two): a call naming case 5 alone tables both
+    out, figures = tmp_path / "runs", tmp_path / "figures"
+    for case, n_levels in (("case1", 3), ("case5", 2)):
+        for level in LEVELS[:n_levels]:
+            for model in ("sph", "ancm", "ancm-rw"):
+                dx_R0 = 1.0 / level.radii_per_dx
+                _write_run(out / level.name / f"{case}-{model}", model, dx_R0, R0 * dx_R0)
+    argv = ["--analyse-only", "--out", str(out), "--figures", str(figures), "--cases", "case5"]
+    assert _script().main(argv) == 0
+    metrics = json.loads((figures / "convergence.json").read_text())["metrics"]
+    assert metrics["case1:sph:peak_force_N"]["verdict"].startswith("p = 2.00")
+    assert metrics["case5:sph:peak_force_N"]["verdict"].startswith("2 grids only: no order")
+
+
 @pytest.mark.parametrize(
     ("values", "expected"),
     [
