@@ -60,6 +60,14 @@ def _write_run(folder, model: str, dx_R0: float, origin_s: float) -> None:
     (folder / "spec.json").write_text(json.dumps({"case": case}))
 
 
+def _write_levels(out, case, n_levels):
+    """Synthetic runs of the three models of ``case`` at the coarsest ``n_levels`` levels."""
+    for level in LEVELS[:n_levels]:
+        for model in ("sph", "ancm", "ancm-rw"):
+            dx_R0 = 1.0 / level.radii_per_dx
+            _write_run(out / level.name / f"{case}-{model}", model, dx_R0, R0 * dx_R0)
+
+
 def _script():
     spec = importlib.util.spec_from_file_location(
         "joint_convergence", REPO / "benchmarks" / "joint_convergence.py"
@@ -72,10 +80,7 @@ def _script():
 @pytest.mark.parametrize("n_levels", [2, 3])
 def test_the_script_tables_synthetic_runs(tmp_path, n_levels):
     out, figures = tmp_path / "runs", tmp_path / "figures"
-    for level in LEVELS[:n_levels]:
-        for model in ("sph", "ancm", "ancm-rw"):
-            dx_R0 = 1.0 / level.radii_per_dx
-            _write_run(out / level.name / f"case1-{model}", model, dx_R0, R0 * dx_R0)
+    _write_levels(out, "case1", n_levels)
     argv = ["--analyse-only", "--out", str(out), "--figures", str(figures), "--cases", "case1"]
     assert _script().main(argv) == 0
     doc = json.loads((figures / "convergence.json").read_text())
@@ -118,11 +123,8 @@ def test_the_script_tables_synthetic_runs(tmp_path, n_levels):
 def test_the_script_tables_every_case_run_not_only_those_named(tmp_path):
     # runs of case 1 (three levels) and case 5 (two): a call naming case 5 alone tables both
     out, figures = tmp_path / "runs", tmp_path / "figures"
-    for case, n_levels in (("case1", 3), ("case5", 2)):
-        for level in LEVELS[:n_levels]:
-            for model in ("sph", "ancm", "ancm-rw"):
-                dx_R0 = 1.0 / level.radii_per_dx
-                _write_run(out / level.name / f"{case}-{model}", model, dx_R0, R0 * dx_R0)
+    _write_levels(out, "case1", 3)
+    _write_levels(out, "case5", 2)
     argv = ["--analyse-only", "--out", str(out), "--figures", str(figures), "--cases", "case5"]
     assert _script().main(argv) == 0
     metrics = json.loads((figures / "convergence.json").read_text())["metrics"]
