@@ -16,6 +16,9 @@ stable step is the 3D one (the ring oscillators have the same frequency).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
 
@@ -187,7 +190,7 @@ class AxisymmetricDropletSolver(DropletSolver):
         )
         self._add_external_force(external_force_N is not None)
 
-    def restore_state(self, saved) -> None:
+    def restore_state(self, saved: Mapping[str, npt.NDArray[Any]]) -> None:
         """:meth:`sph.DropletSolver.restore_state`; the support lists are filtered again."""
         super().restore_state(saved)
         self._support.invalidate()
