@@ -42,6 +42,7 @@ class RigidWallResult:
         max_overlap_m: Largest contact overlap ``d_c - g`` (m).
         max_pressure_Pa: Largest particle pressure (Pa).
         max_speed_m_s: Largest particle speed (m/s).
+        min_density_kg_m3: Smallest particle density (kg/m^3).
         n_contacts: Number of particles in contact.
         dt_s: Step sizes (s), ``len(time_s) - 1`` entries.
         n_particles: Number of particles.
@@ -69,6 +70,7 @@ class RigidWallResult:
     max_overlap_m: npt.NDArray[np.float64]
     max_pressure_Pa: npt.NDArray[np.float64]
     max_speed_m_s: npt.NDArray[np.float64]
+    min_density_kg_m3: npt.NDArray[np.float64]
     n_contacts: npt.NDArray[np.int64]
     dt_s: npt.NDArray[np.float64]
     n_particles: int
@@ -167,6 +169,7 @@ class RigidWallResult:
             "max_overlap_m": float(self.max_overlap_m.max()),
             "max_pressure_Pa": float(self.max_pressure_Pa.max()),
             "max_speed_m_s": float(self.max_speed_m_s.max()),
+            "min_density_kg_m3": float(self.min_density_kg_m3.min()),
             "impact_time_s": self.impact_time_s,
         }
 
@@ -183,6 +186,7 @@ class _Histories:
     max_overlap_m: list[float] = field(default_factory=list)
     max_pressure_Pa: list[float] = field(default_factory=list)
     max_speed_m_s: list[float] = field(default_factory=list)
+    min_density_kg_m3: list[float] = field(default_factory=list)
     n_contacts: list[int] = field(default_factory=list)
     dt_s: list[float] = field(default_factory=list)
 
@@ -196,6 +200,7 @@ class _Histories:
         self.max_overlap_m.append(res.max_overlap_m)
         self.max_pressure_Pa.append(solver.max_pressure_Pa())
         self.max_speed_m_s.append(solver.max_speed_m_s())
+        self.min_density_kg_m3.append(float(solver.rho_kg_m3.min()))
         self.n_contacts.append(res.n_active)
 
 
@@ -342,6 +347,7 @@ def _result(
         max_overlap_m=np.array(hist.max_overlap_m),
         max_pressure_Pa=np.array(hist.max_pressure_Pa),
         max_speed_m_s=np.array(hist.max_speed_m_s),
+        min_density_kg_m3=np.array(hist.min_density_kg_m3),
         n_contacts=np.array(hist.n_contacts, dtype=np.int64),
         dt_s=np.array(hist.dt_s),
         n_particles=solver.n_particles,
