@@ -94,6 +94,7 @@ _Arrival = Literal["wetted-mean", "local", "none"]
 _Operator = Literal["structured", "assembled"]
 _Distribution = Literal["packed", "lattice"]
 _TensileCorrection = Literal["none", "pressure-cutoff"]  # sph.parameters.TENSILE_CORRECTIONS
+_HoopTerm = Literal["analytic", "kernel"]  # sph.parameters.HOOP_TERMS
 _Substepping = Literal["straddling", "aligned"]  # sph.coupling.SUBSTEPPING
 _Geometry = Literal["3d", "axisymmetric"]
 _SPHGeometry = Literal["", "3d", "axisymmetric"]
@@ -108,6 +109,7 @@ OPERATORS: tuple[str, ...] = get_args(_Operator)
 _DISTRIBUTIONS: tuple[str, ...] = get_args(_Distribution)
 _SUBSTEPPINGS: tuple[str, ...] = get_args(_Substepping)
 _TENSILE_CORRECTIONS: tuple[str, ...] = get_args(_TensileCorrection)
+_HOOP_TERMS: tuple[str, ...] = get_args(_HoopTerm)
 #: ``[substrate] geometry`` values (:mod:`ancm_fenicsx.substrate.geometries`), the default first.
 GEOMETRIES: tuple[str, ...] = get_args(_Geometry)
 _AXI_RADII: tuple[str, ...] = get_args(_AxisymmetricRadius)
@@ -371,6 +373,13 @@ class SPHOptions(_Section):
         "the ring droplet's remedy for rings under tension: 'none' (the Tait pressure) or "
         "'pressure-cutoff' (the pressure force of max(p, 0), no tension; docs/"
         "sph_axisymmetric.md); the 3D droplet takes 'none' only",
+    )
+    hoop_term: _HoopTerm = _key(
+        str,
+        "analytic",
+        "the ring droplet's continuity hoop term rho v_r / r: 'analytic' (rho_i v_r,i / r_i) or "
+        "'kernel' (v_r,i C_i, the kernel estimate of rho / r, the momentum equation's own away "
+        "from the axis; docs/sph_axisymmetric.md); the 3D droplet takes 'analytic' only",
     )
 
 
@@ -793,12 +802,12 @@ def _check_sph(v: _Values, fail: _Fail) -> None:
         fail("sph", "substepping", f"must be one of {_SUBSTEPPINGS}")
     if sph["geometry"] not in ("",) + GEOMETRIES:
         fail("sph", "geometry", f"must be empty or one of {GEOMETRIES}")
-    if sph["tensile_correction"] not in _TENSILE_CORRECTIONS:
-        fail("sph", "tensile_correction", f"must be one of {_TENSILE_CORRECTIONS}")
-    elif sph["tensile_correction"] != "none" and (
-        (sph["geometry"] or v["substrate"]["geometry"]) != "axisymmetric"
-    ):
-        fail("sph", "tensile_correction", "is the ring droplet's: needs geometry 'axisymmetric'")
+    rings = (sph["geometry"] or v["substrate"]["geometry"]) == "axisymmetric"
+    for key, values in (("tensile_correction", _TENSILE_CORRECTIONS), ("hoop_term", _HOOP_TERMS)):
+        if sph[key] not in values:
+            fail("sph", key, f"must be one of {values}")
+        elif sph[key] != values[0] and not rings:  # (the default first: the 3D droplet's)
+            fail("sph", key, "is the ring droplet's: needs geometry 'axisymmetric'")
     if sph["contact_damping_ratio"] < 0.0:  # (NaN and inf: refused as floats already)
         fail("sph", "contact_damping_ratio", "must be >= 0 (0 = no dashpot)")
 
@@ -1072,6 +1081,7 @@ def _sph_parameters(v: _Values, source: str) -> SPHParameters:
         "distribution": sph["distribution"],
         "contact_damping_ratio": sph["contact_damping_ratio"],
         "tensile_correction": sph["tensile_correction"],
+        "hoop_term": sph["hoop_term"],
     }
     try:
         return SPHParameters.from_mapping(given).resolve(

@@ -24,12 +24,19 @@ from typing import Any
 
 from .droplet import DISTRIBUTIONS
 
-__all__ = ["ContactLaw", "SPHParameters", "TENSILE_CORRECTIONS"]
+__all__ = ["ContactLaw", "HOOP_TERMS", "SPHParameters", "TENSILE_CORRECTIONS"]
 
 #: ``tensile_correction`` values, the default first: ``"none"`` (the Tait pressure, tension
 #: included); ``"pressure-cutoff"``, the pressure force of ``max(p, 0)``: no tension (the ring
 #: droplet only: docs/sph_axisymmetric.md, "Tensile correction").
 TENSILE_CORRECTIONS = ("none", "pressure-cutoff")
+
+#: ``hoop_term`` values, the default first: the continuity equation's hoop term ``rho v_r / r``
+#: of the ring droplet, ``"analytic"`` (``rho_i v_r,i / r_i``) or ``"kernel"`` (``v_r,i C_i``,
+#: ``C_i`` the kernel sum estimating ``rho / r`` over the ring's neighbours, the momentum
+#: equation's own estimate away from the axis: the ring droplet only,
+#: docs/sph_axisymmetric.md, "Hoop term").
+HOOP_TERMS = ("analytic", "kernel")
 
 
 @dataclass(frozen=True)
@@ -139,6 +146,8 @@ class SPHParameters:
             sphere) or ``"packed"`` (relaxed concentric shells, :mod:`sph.packing`).
         tensile_correction: One of :data:`TENSILE_CORRECTIONS`; default ``"none"``. Read by
             the ring droplet (:mod:`sph.axisymmetric`); the 3D droplet takes ``"none"`` only.
+        hoop_term: One of :data:`HOOP_TERMS`; default ``"analytic"``. Read by the ring
+            droplet; the 3D droplet (no hoop term) takes ``"analytic"`` only.
     """
 
     dx_m: float | None = None
@@ -156,6 +165,7 @@ class SPHParameters:
     neighbour_skin_ratio: float = 0.3
     distribution: str = "lattice"
     tensile_correction: str = "none"
+    hoop_term: str = "analytic"
 
     def __post_init__(self) -> None:
         if self.distribution not in DISTRIBUTIONS:
@@ -167,6 +177,10 @@ class SPHParameters:
             raise ValueError(
                 f"tensile_correction must be one of {', '.join(TENSILE_CORRECTIONS)} "
                 f"(got {self.tensile_correction!r})"
+            )
+        if self.hoop_term not in HOOP_TERMS:
+            raise ValueError(
+                f"hoop_term must be one of {', '.join(HOOP_TERMS)} (got {self.hoop_term!r})"
             )
 
     @classmethod
@@ -184,7 +198,7 @@ class SPHParameters:
         unknown = sorted(set(values) - names)
         if unknown:
             raise KeyError(f"unknown [sph] parameter(s): {', '.join(unknown)}")
-        named = ("distribution", "tensile_correction")  # (option values are strings)
+        named = ("distribution", "tensile_correction", "hoop_term")  # (option values are strings)
         conv = {k: (v if k in named or v is None else float(v)) for k, v in values.items()}
         return cls(**conv)
 

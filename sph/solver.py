@@ -182,13 +182,15 @@ class _DropletCheckpoints:
         self._sync_list_views()
 
 
-def _check_tensile_correction(solver: type, correction: str) -> None:
-    """Refuse a ``tensile_correction`` the droplet class does not implement."""
-    if correction not in solver.TENSILE_CORRECTIONS:
-        raise ValueError(
-            f"{solver.__name__} takes tensile_correction in {solver.TENSILE_CORRECTIONS}, "
-            f"not {correction!r}"
-        )
+def _check_droplet_options(solver: type, params: SPHParameters) -> None:
+    """Refuse a ``tensile_correction`` or ``hoop_term`` the droplet class does not implement."""
+    for name, allowed in (
+        ("tensile_correction", solver.TENSILE_CORRECTIONS),
+        ("hoop_term", solver.HOOP_TERMS),
+    ):
+        value = getattr(params, name)
+        if value not in allowed:
+            raise ValueError(f"{solver.__name__} takes {name} in {allowed}, not {value!r}")
 
 
 class DropletSolver(_DropletDiagnostics, _DropletCheckpoints):
@@ -222,6 +224,9 @@ class DropletSolver(_DropletDiagnostics, _DropletCheckpoints):
     #: the ``SPHParameters.tensile_correction`` values this droplet implements (the ring
     #: droplet's are :data:`sph.parameters.TENSILE_CORRECTIONS`)
     TENSILE_CORRECTIONS: tuple[str, ...] = ("none",)
+    #: the ``SPHParameters.hoop_term`` values this droplet implements (no hoop term in 3D;
+    #: the ring droplet's are :data:`sph.parameters.HOOP_TERMS`)
+    HOOP_TERMS: tuple[str, ...] = ("analytic",)
 
     def __init__(
         self,
@@ -243,7 +248,7 @@ class DropletSolver(_DropletDiagnostics, _DropletCheckpoints):
             raise ValueError("params must be resolved (dx_m and sound_speed_m_s set)")
         if params.contact_distance_m is None or params.contact_stiffness_N_m is None:
             raise ValueError("params must be resolved (contact fields set)")
-        _check_tensile_correction(type(self), params.tensile_correction)
+        _check_droplet_options(type(self), params)
         self.params = params
         self.rho0_kg_m3 = float(density_kg_m3)
         self.nu_m2_s = float(kinematic_viscosity_m2_s)

@@ -166,6 +166,8 @@ BAD = [
         "sph.tensile_correction=pressure-cutoff",
         r"tensile_correction = 'pressure-cutoff': is the ring",
     ),
+    ("sph.hoop_term=exact", r"\[sph\] hoop_term = 'exact': must be one of"),
+    ("sph.hoop_term=kernel", r"hoop_term = 'kernel': is the ring"),
     ("geometry_aware.arrival=early", r"\[geometry_aware\] arrival = 'early': must be one of"),
     ("geometry_aware.follower=1", r"\[geometry_aware\] follower = 1: expected true or false"),
     ("droplet.impact_angle_deg=45", r"only normal impact"),
@@ -180,14 +182,18 @@ def test_bad_input_names_file_and_key(override, message):
     assert "case1.toml" in str(err.value)
 
 
-def test_the_tensile_correction_reaches_the_ring_droplets_parameters():
-    # off by default (every existing number unchanged); on the section, or for the ring
-    # droplet's table from a 3D case, the named value is resolved into SPHParameters
-    assert load_case(CASE1).sph_parameters.tensile_correction == "none"
-    on = ["sph.tensile_correction=pressure-cutoff"]
+@pytest.mark.parametrize(
+    "key, default, other",
+    [("tensile_correction", "none", "pressure-cutoff"), ("hoop_term", "analytic", "kernel")],
+)
+def test_the_ring_droplets_options_reach_its_parameters(key, default, other):
+    # the default by default (every existing number unchanged); on the section, or for the
+    # ring droplet's table from a 3D case, the named value is resolved into SPHParameters
+    assert getattr(load_case(CASE1).sph_parameters, key) == default
+    on = [f"sph.{key}={other}"]
     for geometry in (["substrate.geometry=axisymmetric"], ["sph.geometry=axisymmetric"]):
         case = load_case(CASE1, [*geometry, *on])
-        assert case.sph_parameters.tensile_correction == "pressure-cutoff"
+        assert getattr(case.sph_parameters, key) == other
 
 
 def test_ring_probes_are_refused_on_the_axisymmetric_substrate():
@@ -346,13 +352,17 @@ def test_the_substepping_rules_are_the_couplings(case1):
     assert case1.sph.substepping == "straddling"
 
 
-def test_the_tensile_corrections_are_the_droplets(case1):
+@pytest.mark.parametrize(
+    "key, values", [("tensile_correction", "TENSILE_CORRECTIONS"), ("hoop_term", "HOOP_TERMS")]
+)
+def test_the_ring_droplets_option_values_are_the_droplets(case1, key, values):
     # the case file's values are the ring droplet's, default first (the same spelling in both)
-    from ancm_fenicsx.config import _TENSILE_CORRECTIONS
-    from sph.parameters import TENSILE_CORRECTIONS
+    import ancm_fenicsx.config as config
+    import sph.parameters
 
-    assert _TENSILE_CORRECTIONS == TENSILE_CORRECTIONS
-    assert case1.sph.tensile_correction == TENSILE_CORRECTIONS[0] == "none"
+    droplets = getattr(sph.parameters, values)
+    assert getattr(config, f"_{values}") == droplets
+    assert getattr(case1.sph, key) == droplets[0] == getattr(sph.parameters.SPHParameters(), key)
 
 
 @pytest.mark.parametrize(
@@ -482,6 +492,7 @@ DOCUMENTED_SCHEMA = {
         "substepping": (str, "straddling"),
         "geometry": (str, ""),  # "": the substrate's
         "tensile_correction": (str, "none"),
+        "hoop_term": (str, "analytic"),
     },
     "geometry_aware": {
         "follower": (bool, True),

@@ -21,6 +21,22 @@ the first sum the 3D droplet's ``sum_j m_j v_ij . grad W`` with the areal masses
 Molteni & Colagrossi (2009) diffusion of :func:`sph.equations.delta_sph_pair` plus its hoop
 part, so that ``D`` approximates ``delta h c0`` times the 3D Laplacian of ``rho`` as in 3D.
 
+**Hoop term** (``hoop_term``): ``"analytic"`` (the default) takes ``rho_i v_r,i / r_i`` as
+written above; ``"kernel"`` takes ``v_r,i C_i`` with the kernel estimate of ``rho / r``
+
+.. math::
+
+    C_i = \frac{1}{r_i} \sum_j \mu_j (\tilde r_j - r_i)\, F_{ij}\, r_{ij},
+
+``tilde r_j`` the neighbour's signed radius (``-r_j`` for a mirror, so that the mirrors complete
+the support of the linear function ``r`` across the axis). In the interior ``C_i = rho_i / r_i``
+to the kernel's order; where the support is short of neighbours (the free surface, a ring
+that left the lamella) ``C_i`` is short as the 2D sum is, and an isolated ring keeps its
+density (with ``"analytic"`` its 2D sum is zero and its hoop term is not: ``rho r`` stays
+constant as it flies out, and its Tait pressure falls to the floor ``-B``). Away from the axis
+(no mirror within reach) ``C_i`` is the momentum equation's ``B_i`` below, so the two hoop
+terms exchange energy exactly, as the pair terms do.
+
 **Momentum** (pressure): the form that is the negative adjoint of this continuity equation in
 the rings' energy ``sum_i m_i (v_i^2 / 2 + u(rho_i))``, ``du/drho = p / rho^2``, so that the
 pressure forces and the density rate exchange energy exactly (as the 3D droplet's symmetric
@@ -95,6 +111,7 @@ import numpy.typing as npt
 from numba import njit, prange
 
 from .. import _cache  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
+from ..parameters import HOOP_TERMS
 from ..threads import sized_call
 from .kernel import wendland_c2_2d_gradient_constant, wendland_c2_2d_gradient_factor
 
@@ -157,9 +174,11 @@ def _pair_offsets(mirror, ri, zi, vri, vzi, x, v, j):
 
 
 @njit(cache=True, error_model="numpy")
-def _continuity_row(i, nbr_i, n_i, x, v, rho, m, hs, c0, delta):
+def _continuity_row(i, nbr_i, n_i, x, v, rho, m, hs, c0, delta, kernel_hoop):
     # d rho_i / dt over the list of i and its own mirror (t == n_i): real pair, then mirror;
-    # each pair with the kernel of h_ij = (h_i + h_j) / 2.
+    # each pair with the kernel of h_ij = (h_i + h_j) / 2. kernel_hoop: the hoop term
+    # v_r,i C_i (r_i C_i summed in s_hoop, the mirror's radius signed) instead of
+    # rho_i v_r,i / r_i.
     ri = x[i, 0]
     zi = x[i, 2]
     vri = v[i, 0]
@@ -169,6 +188,7 @@ def _continuity_row(i, nbr_i, n_i, x, v, rho, m, hs, c0, delta):
     s_rho = 0.0
     s_dif = 0.0
     s_grad = 0.0
+    s_hoop = 0.0
     for t in range(n_i + 1):
         j, h, r2max = _list_entry(t, nbr_i, n_i, i, hi, hs)
         rj = x[j, 0]
@@ -184,14 +204,17 @@ def _continuity_row(i, nbr_i, n_i, x, v, rho, m, hs, c0, delta):
                 s_rho += mu_j * (dvr * f * dr + dvz * f * dz)
                 s_dif += h * drho * (-f) * a_j
                 s_grad += h * a_j * drho * f * dr
+                if kernel_hoop:
+                    s_hoop += mu_j * ((rj if mirror == 0 else -rj) - ri) * f * dr
     coef = delta * c0
-    return s_rho - rhoi * vri / ri + coef * (2.0 * s_dif + s_grad / ri)
+    hoop = vri * s_hoop / ri if kernel_hoop else rhoi * vri / ri
+    return s_rho - hoop + coef * (2.0 * s_dif + s_grad / ri)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _continuity_pass(x, v, rho, m, nbr, count, hs, c0, delta, drho):
+def _continuity_pass(x, v, rho, m, nbr, count, hs, c0, delta, kernel_hoop, drho):
     for i in prange(x.shape[0]):
-        drho[i] = _continuity_row(i, nbr[i], count[i], x, v, rho, m, hs, c0, delta)
+        drho[i] = _continuity_row(i, nbr[i], count[i], x, v, rho, m, hs, c0, delta, kernel_hoop)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -238,6 +261,7 @@ def continuity_rates_into(
     h_m: npt.NDArray[np.float64],
     constants: AxisymmetricConstants,
     out: npt.NDArray[np.float64],
+    hoop_term: str = "analytic",
 ) -> None:
     """Density rate of every particle (module docstring, continuity) into ``out`` (kg/m^3/s).
 
@@ -251,9 +275,18 @@ def continuity_rates_into(
         h_m: Smoothing lengths (m), shape (N,) (:func:`smoothing_lengths_into`).
         constants: :class:`AxisymmetricConstants` (``c0``, ``delta`` read).
         out: Output, shape (N,).
+        hoop_term: One of :data:`sph.parameters.HOOP_TERMS` (module docstring, hoop term).
+
+    Raises:
+        ValueError: For another ``hoop_term``.
     """
+    if hoop_term not in HOOP_TERMS:
+        raise ValueError(f"hoop_term must be one of {HOOP_TERMS}, not {hoop_term!r}")
     c = constants
-    _continuity_pass(x_m, v_m_s, rho_kg_m3, mass_kg, nbr, count, h_m, c.c0_m_s, c.delta, out)
+    _continuity_pass(
+        x_m, v_m_s, rho_kg_m3, mass_kg, nbr, count, h_m, c.c0_m_s, c.delta,
+        hoop_term == "kernel", out,
+    )  # fmt: skip
 
 
 @njit(cache=True, inline="always")

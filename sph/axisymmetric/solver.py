@@ -24,7 +24,7 @@ import numpy.typing as npt
 
 from ..droplet import ParticleSet
 from ..equations import pressures_into
-from ..parameters import TENSILE_CORRECTIONS
+from ..parameters import HOOP_TERMS, TENSILE_CORRECTIONS
 from ..solver import DropletSolver, SPHParameters
 from ..threads import sized_call
 from .droplet import make_axisymmetric_droplet
@@ -58,6 +58,7 @@ class AxisymmetricDropletSolver(DropletSolver):
     #: reads the last rate pass's ``h_i`` (:meth:`_limiting_h_m`)
     _STATE_ARRAYS = (*DropletSolver._STATE_ARRAYS, "h_i_m")
     TENSILE_CORRECTIONS = TENSILE_CORRECTIONS
+    HOOP_TERMS = HOOP_TERMS
 
     def __init__(
         self,
@@ -155,6 +156,7 @@ class AxisymmetricDropletSolver(DropletSolver):
             self.h_i_m,
             self._axi,
             self.drho_kg_m3_s,
+            self.params.hoop_term,
         )
         self._pairs_fresh = True
 
