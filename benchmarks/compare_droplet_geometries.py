@@ -15,6 +15,10 @@ histories, one column per case) in ``--figures``.
     .venv/bin/python benchmarks/compare_droplet_geometries.py --out results/droplet-geometries \\
         --figures docs/figures/droplet-geometries --reference tests/data/coupled-3d-R0_24
 
+``--set KEY=VALUE`` (repeatable) overrides the ring droplet's runs only, e.g. ``--set
+sph.hoop_term=kernel`` (give those runs their own ``--out``; the 3D runs of another folder can
+be linked in, their ``spec.json`` matches).
+
 Finished runs are reused (their ``spec.json`` must match), so the command can be re-run. The
 3D runs take about 16 min each on one core, the ring droplet's about 30 s. ``--reference DIR``
 also writes each 3D run's trimmed history (time, contact force, the r = 0.5 and 1 mm probes:
@@ -57,15 +61,21 @@ GEOMETRY_OVERRIDES = {
 REFERENCE_RADII_M = (0.5e-3, 1.0e-3)
 
 
-def spec_for(case_number: int, geometry: str, dx_ratio: int) -> RunSpec:
-    """The coupled run of case ``case_number`` with the droplet (and substrate) ``geometry``."""
+def spec_for(
+    case_number: int, geometry: str, dx_ratio: int, ring_overrides: tuple[str, ...] = ()
+) -> RunSpec:
+    """The coupled run of case ``case_number`` with the droplet (and substrate) ``geometry``;
+    ``ring_overrides`` (``"section.key=VALUE"``) apply to the ring droplet's run only."""
     path = REPO / "cases" / f"case{case_number}.toml"
     case = load_case(path)
     overrides = {**COMMON, **GEOMETRY_OVERRIDES[geometry]}
     dx_m = case.droplet.radius_m / dx_ratio
     if abs(dx_m - case.sph.dx_m) > 1e-12 * dx_m:  # the case's own spacing is not overridden
         overrides["sph.dx_m"] = dx_m
-    return RunSpec(f"case{case_number}-{geometry}", "sph", load_case(path, overrides))
+    given = [f"{k}={v!r}" for k, v in overrides.items()]
+    if geometry == "axisymmetric":
+        given += list(ring_overrides)
+    return RunSpec(f"case{case_number}-{geometry}", "sph", load_case(path, given))
 
 
 def ensure_run(spec: RunSpec, out: Path, comm: MPI.Comm) -> Path:
@@ -134,12 +144,15 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=REPO / "results" / "droplet-geometries")
     ap.add_argument("--figures", type=Path, default=None, help="agreement.json/.png here")
     ap.add_argument("--reference", type=Path, default=None, help="write the 3D references")
+    ap.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="ring droplet only"
+    )
     args = ap.parse_args()
     comm = MPI.COMM_WORLD
     histories: dict[int, dict[str, dict]] = {}
     table: dict[str, dict[str, float]] = {}
     for n in args.cases:
-        paths = {g: ensure_run(spec_for(n, g, args.dx_ratio), args.out, comm)
+        paths = {g: ensure_run(spec_for(n, g, args.dx_ratio, tuple(args.set)), args.out, comm)
                  for g in GEOMETRY_OVERRIDES}  # fmt: skip
         if comm.rank:
             continue
@@ -151,6 +164,8 @@ def main() -> None:
     if comm.rank == 0 and args.figures is not None:
         args.figures.mkdir(parents=True, exist_ok=True)
         meta = {"dx_ratio": args.dx_ratio, "reference": "3d", "overrides": COMMON}
+        if args.set:
+            meta["ring_overrides"] = args.set
         (args.figures / "agreement.json").write_text(
             json.dumps({"settings": meta, "cases": table}, indent=2) + "\n"
         )
