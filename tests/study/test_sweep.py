@@ -436,6 +436,25 @@ def test_the_transfer_study_runs_the_second_droplet_at_one_elastic_number_and_tw
 
 
 @pytest.mark.serial
+@pytest.mark.parametrize("name", ["sweep-axisymmetric-R0_48", "transfer-axisymmetric-R0_48"])
+def test_a_kernel_study_file_is_its_twin_but_for_the_coupled_droplets_hoop_term(name):
+    # The -kernel files check the converged limit with [sph] hoop_term = "kernel": the same
+    # runs as their twin (ANCM and ANCM-RW fingerprints equal, so a folder holding the twin's
+    # runs finds them finished), the coupled droplet's differing in that key alone.
+    twin = {s.name: s.fingerprint() for s in Study.from_file(REPO / f"cases/{name}.toml").plan()}
+    kernel = Study.from_file(REPO / f"cases/{name}-kernel.toml").plan()
+    assert sorted(s.name for s in kernel) == sorted(twin)
+    for s in kernel:
+        mine, theirs = s.fingerprint(), twin[s.name]
+        if s.model != "sph":
+            assert mine == theirs
+            continue
+        assert s.case.sph_parameters.hoop_term == "kernel"
+        differ = {k for k in mine["case"] if mine["case"][k] != theirs["case"][k]}
+        assert differ == {"sph.hoop_term"}
+
+
+@pytest.mark.serial
 def test_a_case_of_its_own_axes_and_an_unknown_one():
     c5 = str(REPO / "cases/case5.toml")
     study = Study(cases=(CASE1, c5), models=("ancm",), vary={"nu": (0.45, 0.49)})
