@@ -26,7 +26,7 @@ import numpy as np
 from ancm_fenicsx.models.base import LoadingContext
 from ancm_fenicsx.models.sph_droplet import DropletCoupler, _case_droplet
 
-__all__ = ["AxisymmetricSPHCoupler"]
+__all__ = ["AxisymmetricSPHCoupler", "face_fold"]
 
 
 class AxisymmetricSPHCoupler(DropletCoupler):
@@ -51,6 +51,28 @@ class AxisymmetricSPHCoupler(DropletCoupler):
     def _written(self, values: np.ndarray) -> np.ndarray:
         """(r, 0, z) rows as (r, z, 0)."""
         return np.ascontiguousarray(values[:, [0, 2, 1]])
+
+    def _face_fold(self) -> str:
+        """The first crossed pair of the face line's nodes (:func:`face_fold`), or ""."""
+        return face_fold(self.X0[:, 0], self.X_ref[:, 0])
+
+
+def face_fold(r_m: np.ndarray, r_ref_m: np.ndarray) -> str:
+    """Where the face line has folded most: its nodes, in the order of their reference radii
+    ``r_ref_m``, at the current radii ``r_m`` (m); "" if every node is still beyond the last.
+
+    Returns:
+        The neighbours most crossed, e.g. "the nodes of r = 0.0625 and 0.125 mm
+        now at r = 0.229 and 0.218 mm", or "".
+    """
+    gaps = np.diff(r_m)
+    k = int(np.argmin(gaps)) if gaps.size else 0
+    if gaps.size == 0 or gaps[k] > 0.0:
+        return ""
+    return (
+        f"the nodes of r = {r_ref_m[k] * 1e3:.4g} and {r_ref_m[k + 1] * 1e3:.4g} mm now at "
+        f"r = {r_m[k] * 1e3:.4g} and {r_m[k + 1] * 1e3:.4g} mm"
+    )
 
 
 def _face_line(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -109,6 +109,11 @@ class DropletCoupler(BaseLoading):
         """A particle vector field (N, 3) as ``droplet.h5`` stores it (default: as it is)."""
         return values
 
+    def _face_fold(self) -> str:
+        """Rank 0: where the face at the start of the step (``X0``) has folded, for the energy
+        check's message; "" if it has not (default: not checked)."""
+        return ""
+
     def _set_up_droplet(self, ctx: LoadingContext, xy: np.ndarray) -> None:
         """Rank 0: the face, the droplet and its contact, the exchange buffers."""
         from sph import use_all_cores
@@ -184,12 +189,20 @@ class DropletCoupler(BaseLoading):
         # energy cannot grow: droplet kinetic + substrate (last step) <= 1.25 x the impact's
         e_sub = state.energy_J
         if not (ke + e_sub <= 1.25 * self.ke0) and self._failure is None:
-            self._failure = (
+            gained = (
                 f"the coupled system gained energy: droplet kinetic {ke:.3g} J + substrate "
-                f"{e_sub:.3g} J > 1.25 x the impact's {self.ke0:.3g} J. The penalty contact "
-                f"is unstable at this FE step ({dt:.3g} s) and particle spacing "
-                f"({self.droplet.dx_m:.3g} m): set a smaller [run] dt_s or a finer [sph] dx_m "
-                "(a smaller step alone only delays it on the softest substrate at R0/12)"
+                f"{e_sub:.3g} J > 1.25 x the impact's {self.ke0:.3g} J. "
+            )
+            fold = self._face_fold()
+            self._failure = gained + (
+                f"The impact face has folded ({fold}): a ring over a reversed segment is "
+                "pushed into the solid; the linear elastic face does not prevent it on a soft "
+                "substrate at a fine face spacing (docs/sph_axisymmetric.md, hoop term)"
+                if fold
+                else f"The penalty contact is unstable at this FE step ({dt:.3g} s) and "
+                f"particle spacing ({self.droplet.dx_m:.3g} m): set a smaller [run] dt_s or a "
+                "finer [sph] dx_m (a smaller step alone only delays it on the softest "
+                "substrate at R0/12)"
             )
         self._row = {
             "droplet/momentum_z": p,

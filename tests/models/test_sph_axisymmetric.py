@@ -176,3 +176,51 @@ def test_the_cli_runs_case_1_with_the_ring_droplet(shared_tmp, comm):
             assert (out / name).exists(), name
         with h5py.File(out / "history.h5") as f:
             assert f.attrs["sph.geometry"] == "axisymmetric"
+
+
+@pytest.mark.parametrize(
+    "r_mm, expected",
+    [
+        ([0.0, 0.0625, 0.125, 0.1875], ""),  # the reference line
+        ([0.0, 0.1, 0.15, 0.19], ""),  # stretched, in order
+        # the 4,000 Pa run at its stop (R0/48, 62.5 um face): node 1 past node 2
+        (
+            [0.0, 0.2286, 0.2178, 0.2465],
+            "the nodes of r = 0.0625 and 0.125 mm now at r = 0.2286 and 0.2178 mm",
+        ),
+        ([0.0, 0.0625, 0.0625, 0.2], "the nodes of r = 0.0625 and 0.125 mm now at r = 0.0625"),
+    ],
+    ids=["reference", "stretched", "crossed", "coincident"],
+)
+def test_face_fold_names_the_crossed_nodes(r_mm, expected):
+    from ancm_fenicsx.models.sph_axisymmetric import face_fold
+
+    r_ref = np.arange(4) * 62.5e-6
+    got = face_fold(np.asarray(r_mm) * 1e-3, r_ref)
+    assert got.startswith(expected) and (got == "") == (expected == "")
+
+
+@pytest.mark.parametrize("folded", [False, True])
+def test_the_energy_check_says_whether_the_face_folded(shared_tmp, comm, monkeypatch, folded):
+    # the energy gain of tests/models/test_sph_droplet.py (the droplet's kinetic energy made to
+    # jump after 0.1 ms) on the section: the message blames the step, or the fold if the face
+    # line has one (here made to, at the stop)
+    from ancm_fenicsx.models import sph_axisymmetric
+    from sph.solver import DropletSolver
+
+    real = DropletSolver.kinetic_energy_J
+    monkeypatch.setattr(
+        DropletSolver,
+        "kinetic_energy_J",
+        lambda self: real(self) * (3.0 if self.time_s > 1e-4 else 1.0),
+    )
+    if folded:
+        monkeypatch.setattr(sph_axisymmetric, "face_fold", lambda r, r_ref: "NODES")
+    out = shared_tmp / f"energy-{folded}"
+    with pytest.raises(RunInterrupted):
+        run(_case(), "sph", out, comm, verbose=False)
+    if comm.rank == 0:
+        message = json.loads((out / "summary.json").read_text())["message"]
+        assert "gained energy" in message
+        assert ("has folded (NODES)" in message) == folded
+        assert ("unstable at this FE step" in message) == (not folded)
