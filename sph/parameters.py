@@ -173,15 +173,14 @@ class SPHParameters:
                 f"distribution must be one of {', '.join(DISTRIBUTIONS)} "
                 f"(got {self.distribution!r})"
             )
-        if self.tensile_correction not in TENSILE_CORRECTIONS:
-            raise ValueError(
-                f"tensile_correction must be one of {', '.join(TENSILE_CORRECTIONS)} "
-                f"(got {self.tensile_correction!r})"
-            )
-        if self.hoop_term not in HOOP_TERMS:
-            raise ValueError(
-                f"hoop_term must be one of {', '.join(HOOP_TERMS)} (got {self.hoop_term!r})"
-            )
+        for name, values in (
+            ("tensile_correction", TENSILE_CORRECTIONS),
+            ("hoop_term", HOOP_TERMS),
+        ):
+            if getattr(self, name) not in values:
+                raise ValueError(
+                    f"{name} must be one of {', '.join(values)} (got {getattr(self, name)!r})"
+                )
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any] | None) -> SPHParameters:

@@ -182,8 +182,13 @@ class _DropletCheckpoints:
         self._sync_list_views()
 
 
-def _check_droplet_options(solver: type, params: SPHParameters) -> None:
-    """Refuse a ``tensile_correction`` or ``hoop_term`` the droplet class does not implement."""
+def _check_parameters(solver: type, params: SPHParameters) -> None:
+    """Refuse unresolved parameters, or a ``tensile_correction`` or ``hoop_term`` the droplet
+    class does not implement."""
+    if params.dx_m is None or params.sound_speed_m_s is None:
+        raise ValueError("params must be resolved (dx_m and sound_speed_m_s set)")
+    if params.contact_distance_m is None or params.contact_stiffness_N_m is None:
+        raise ValueError("params must be resolved (contact fields set)")
     for name, allowed in (
         ("tensile_correction", solver.TENSILE_CORRECTIONS),
         ("hoop_term", solver.HOOP_TERMS),
@@ -221,12 +226,10 @@ class DropletSolver(_DropletDiagnostics, _DropletCheckpoints):
         nu_m2_s: Kinematic viscosity (m^2/s).
     """
 
-    #: the ``SPHParameters.tensile_correction`` values this droplet implements (the ring
-    #: droplet's are :data:`sph.parameters.TENSILE_CORRECTIONS`)
+    #: the ``tensile_correction`` and ``hoop_term`` values this droplet implements (the ring
+    #: droplet's: :data:`sph.parameters.TENSILE_CORRECTIONS`, :data:`~sph.parameters.HOOP_TERMS`)
     TENSILE_CORRECTIONS: tuple[str, ...] = ("none",)
-    #: the ``SPHParameters.hoop_term`` values this droplet implements (no hoop term in 3D;
-    #: the ring droplet's are :data:`sph.parameters.HOOP_TERMS`)
-    HOOP_TERMS: tuple[str, ...] = ("analytic",)
+    HOOP_TERMS: tuple[str, ...] = ("analytic",)  # (no hoop term in 3D)
 
     def __init__(
         self,
@@ -244,11 +247,7 @@ class DropletSolver(_DropletDiagnostics, _DropletCheckpoints):
             params: Resolved parameters (``dx_m``, ``sound_speed_m_s``, contact fields set;
                 see :meth:`SPHParameters.resolve`).
         """
-        if params.dx_m is None or params.sound_speed_m_s is None:
-            raise ValueError("params must be resolved (dx_m and sound_speed_m_s set)")
-        if params.contact_distance_m is None or params.contact_stiffness_N_m is None:
-            raise ValueError("params must be resolved (contact fields set)")
-        _check_droplet_options(type(self), params)
+        _check_parameters(type(self), params)
         self.params = params
         self.rho0_kg_m3 = float(density_kg_m3)
         self.nu_m2_s = float(kinematic_viscosity_m2_s)

@@ -135,14 +135,32 @@ class AxisymmetricConstants:
         nu_m2_s: Kinematic viscosity (m^2/s).
         delta: delta-SPH coefficient.
         alpha: Monaghan artificial-viscosity coefficient (0 = off).
+        hoop_term: The continuity equation's hoop term, one of
+            :data:`sph.parameters.HOOP_TERMS` (module docstring, hoop term).
+
+    Raises:
+        ValueError: For another ``hoop_term``.
     """
 
-    def __init__(self, h_m: float, c0_m_s: float, nu_m2_s: float, delta: float, alpha: float):
+    def __init__(
+        self,
+        h_m: float,
+        c0_m_s: float,
+        nu_m2_s: float,
+        delta: float,
+        alpha: float,
+        hoop_term: str = "analytic",
+    ):
+        if hoop_term not in HOOP_TERMS:
+            raise ValueError(f"hoop_term must be one of {HOOP_TERMS}, not {hoop_term!r}")
         self.h_m = float(h_m)
         self.c0_m_s = float(c0_m_s)
         self.nu_m2_s = float(nu_m2_s)
         self.delta = float(delta)
         self.alpha = float(alpha)
+        self.hoop_term = hoop_term
+        #: the compiled pass's flag: the hoop term ``v_r,i C_i`` (else ``rho_i v_r,i / r_i``)
+        self.kernel_hoop = hoop_term == "kernel"
 
     def as_tuple(self) -> tuple[float, float, float, float, float]:
         """``(h, c0, nu, delta, alpha)``."""
@@ -261,7 +279,6 @@ def continuity_rates_into(
     h_m: npt.NDArray[np.float64],
     constants: AxisymmetricConstants,
     out: npt.NDArray[np.float64],
-    hoop_term: str = "analytic",
 ) -> None:
     """Density rate of every particle (module docstring, continuity) into ``out`` (kg/m^3/s).
 
@@ -273,20 +290,13 @@ def continuity_rates_into(
         nbr: Verlet lists (self excluded, radius at least ``2h``), shape (N, capacity).
         count: List lengths, shape (N,).
         h_m: Smoothing lengths (m), shape (N,) (:func:`smoothing_lengths_into`).
-        constants: :class:`AxisymmetricConstants` (``c0``, ``delta`` read).
+        constants: :class:`AxisymmetricConstants` (``c0``, ``delta``, ``kernel_hoop`` read).
         out: Output, shape (N,).
-        hoop_term: One of :data:`sph.parameters.HOOP_TERMS` (module docstring, hoop term).
-
-    Raises:
-        ValueError: For another ``hoop_term``.
     """
-    if hoop_term not in HOOP_TERMS:
-        raise ValueError(f"hoop_term must be one of {HOOP_TERMS}, not {hoop_term!r}")
     c = constants
     _continuity_pass(
-        x_m, v_m_s, rho_kg_m3, mass_kg, nbr, count, h_m, c.c0_m_s, c.delta,
-        hoop_term == "kernel", out,
-    )  # fmt: skip
+        x_m, v_m_s, rho_kg_m3, mass_kg, nbr, count, h_m, c.c0_m_s, c.delta, c.kernel_hoop, out
+    )
 
 
 @njit(cache=True, inline="always")

@@ -90,6 +90,7 @@ class AxisymmetricDropletSolver(DropletSolver):
             kinematic_viscosity_m2_s,
             params.delta,
             params.artificial_viscosity_alpha,
+            params.hoop_term,
         )
         self._cut_tension = params.tensile_correction == "pressure-cutoff"
         self.n_reflected = 0
@@ -156,7 +157,6 @@ class AxisymmetricDropletSolver(DropletSolver):
             self.h_i_m,
             self._axi,
             self.drho_kg_m3_s,
-            self.params.hoop_term,
         )
         self._pairs_fresh = True
 
