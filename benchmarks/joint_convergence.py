@@ -2,7 +2,8 @@
 
     python benchmarks/joint_convergence.py [--out results/convergence-axisymmetric] \\
         [--figures docs/figures/convergence-axisymmetric] [--levels 24 48 96] \\
-        [--cases case1 case3 case5] [--models sph ancm ancm-rw] [--analyse-only]
+        [--cases case1 case3 case5] [--models sph ancm ancm-rw] [--analyse-only] \\
+        [--droplet-set sph.KEY=VALUE ...]
 
 Runs cases 1, 3 and 5 on the axisymmetric substrate (``substrate.geometry = "axisymmetric"``,
 the ring droplet) at (dx, h_top, h_bottom) = (R0/24, 125, 200 um), (R0/48, 62.5, 100 um) and
@@ -22,6 +23,10 @@ with the reason, into ``FIGURES/convergence.json``, ``FIGURES/convergence.md`` a
 reads every level and every case (cases 1, 3, 5 and those of ``--cases``) whose runs exist, so
 a call that adds one case's level keeps the others in the tables, and a partial set is
 reported as such ("2 grids only").
+
+``--droplet-set sph.KEY=VALUE`` changes the ring droplet, in the coupled runs and in the tables
+alike (e.g. ``sph.hoop_term=kernel``, with its own ``--out`` and ``--figures``); the ``ancm``
+runs keep their specs, so a folder holding the default runs' ``ancm`` folders reuses them.
 """
 
 from __future__ import annotations
@@ -63,13 +68,16 @@ def run_levels(args: argparse.Namespace, levels: list[Level]) -> None:
     from ancm_fenicsx.study.sweep import sweep
 
     out = Path(args.out)
+    settings = [f"{k}={v}" for k, v in args.droplet_set.items()]  # (as the --set of a table)
     for model in [m for m in MODELS if m in args.models]:
         for level in levels:
             table = None
             if model == "ancm-rw":
-                table = ensure_rigid_wall_table(_paths(args)[0], level, _table_path(out, level))
+                table = ensure_rigid_wall_table(
+                    _paths(args)[0], level, _table_path(out, level), droplet_settings=settings
+                )
             start = time.perf_counter()
-            specs = plan_level(_paths(args), level, [model], table)
+            specs = plan_level(_paths(args), level, [model], table, args.droplet_set)
             sweep(specs, out=out / level.name, strict=False)
             print(f"[joint] {level.name} {model}: {time.perf_counter() - start:.0f} s", flush=True)
 
@@ -102,7 +110,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cases", nargs="+", default=list(CASES))
     p.add_argument("--models", nargs="+", default=list(MODELS), choices=MODELS)
     p.add_argument("--analyse-only", action="store_true", help="read the runs, run nothing")
+    p.add_argument(
+        "--droplet-set",
+        nargs="+",
+        default=[],
+        metavar="sph.KEY=VALUE",
+        help="a setting of the ring droplet, for the coupled runs and the tables",
+    )
     args = p.parse_args(argv)
+    args.droplet_set = _droplet_settings(args.droplet_set)
     levels = [lv for lv in LEVELS if lv.radii_per_dx in args.levels]
     if not args.analyse_only:
         run_levels(args, levels)
@@ -117,6 +133,19 @@ def main(argv: list[str] | None = None) -> int:
     for path in write_outputs(table, found, radius, Path(args.figures), substrates):
         print(f"[joint] wrote {path}", flush=True)
     return 0
+
+
+def _droplet_settings(texts: list[str]) -> dict[str, object]:
+    """``{"sph.KEY": value}`` of ``--droplet-set`` (values read as ``--set`` reads them)."""
+    from ancm_fenicsx.config import parse_override
+
+    out = {}
+    for text in texts:
+        section, key, value = parse_override(text)
+        if section != "sph":
+            sys.exit(f"joint_convergence: --droplet-set {text!r}: expected sph.KEY=VALUE")
+        out[f"sph.{key}"] = value
+    return out
 
 
 def _radius(out: Path, level: Level, cases) -> float:

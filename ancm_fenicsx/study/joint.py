@@ -132,11 +132,17 @@ def level_overrides(level: Level, radius_m: float, table: str | Path | None) -> 
 
 
 def ensure_rigid_wall_table(
-    case_path: str | Path, level: Level, path: str | Path, say: Callable[..., None] = print
+    case_path: str | Path,
+    level: Level,
+    path: str | Path,
+    say: Callable[..., None] = print,
+    droplet_settings: Sequence[str] = (),
 ) -> Path:
     """The ring droplet's rigid-wall table of a level at ``path``, made if absent (serial).
 
     Written to a temporary name and renamed, so an interrupted run leaves no table behind.
+    ``droplet_settings`` are ``"sph.KEY=VALUE"`` overrides of the droplet (e.g. its hoop term),
+    the same as the level's coupled runs get (:func:`plan_level`).
     """
     from ancm_fenicsx.config import load_case
     from ancm_fenicsx.loads.rigid_wall import make_rigid_wall_table
@@ -147,7 +153,9 @@ def ensure_rigid_wall_table(
     path.parent.mkdir(parents=True, exist_ok=True)
     probe = load_case(case_path)
     dx = level.dx_m(probe.droplet.radius_m)
-    case = load_case(case_path, ["sph.geometry=axisymmetric", f"sph.dx_m={dx!r}"])
+    case = load_case(
+        case_path, ["sph.geometry=axisymmetric", f"sph.dx_m={dx!r}", *droplet_settings]
+    )
     tmp = path.with_name(path.name + ".part")
     make_rigid_wall_table(case, tmp, say=say)
     tmp.rename(path)
@@ -155,14 +163,28 @@ def ensure_rigid_wall_table(
 
 
 def plan_level(
-    cases: Sequence[str | Path], level: Level, models: Sequence[str], table: str | Path | None
+    cases: Sequence[str | Path],
+    level: Level,
+    models: Sequence[str],
+    table: str | Path | None,
+    droplet_settings: Mapping[str, Any] | None = None,
 ) -> list:
-    """The level's runs of ``cases`` with ``models`` (:func:`ancm_fenicsx.study.sweep.plan`)."""
+    """The level's runs of ``cases`` with ``models`` (:func:`ancm_fenicsx.study.sweep.plan`).
+
+    ``droplet_settings`` (``{"sph.KEY": value}``) apply to the coupled droplet's runs alone
+    (``sph@sph.KEY``): the ANCM runs, which have no droplet, keep the specs of the level's
+    default runs and are found finished in a folder that holds them.
+    """
     from ancm_fenicsx.config import load_case
     from ancm_fenicsx.study.sweep import plan
 
     radius = load_case(cases[0]).droplet.radius_m
-    return plan(list(cases), overrides=level_overrides(level, radius, table), models=models)
+    overrides = level_overrides(level, radius, table)
+    for key, value in (droplet_settings or {}).items():
+        if not key.startswith("sph."):
+            raise ValueError(f"droplet setting {key!r}: expected sph.KEY")
+        overrides[f"sph@{key}"] = value
+    return plan(list(cases), overrides=overrides, models=models)
 
 
 def _sph_values(r: RunResult) -> dict[str, float]:

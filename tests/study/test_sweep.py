@@ -436,22 +436,36 @@ def test_the_transfer_study_runs_the_second_droplet_at_one_elastic_number_and_tw
 
 
 @pytest.mark.serial
-@pytest.mark.parametrize("name", ["sweep-axisymmetric-R0_48", "transfer-axisymmetric-R0_48"])
-def test_a_kernel_study_file_is_its_twin_but_for_the_coupled_droplets_hoop_term(name):
-    # The -kernel files check the converged limit with [sph] hoop_term = "kernel": the same
-    # runs as their twin (ANCM and ANCM-RW fingerprints equal, so a folder holding the twin's
-    # runs finds them finished), the coupled droplet's differing in that key alone.
+@pytest.mark.parametrize(
+    "name",
+    [
+        "study-axisymmetric",
+        "study-axisymmetric-R0_48",
+        "sweep-axisymmetric-R0_48",
+        "transfer-axisymmetric-R0_48",
+    ],
+)
+def test_a_kernel_study_file_is_its_twin_but_for_the_droplet(name):
+    # The -kernel files run the converged study with [sph] hoop_term = "kernel": the coupled
+    # droplet differs from its twin's in that key alone, ANCM-RW in its table alone (the kernel
+    # droplet's, made as the twin's), and ANCM, which has no droplet, not at all (a folder
+    # holding the twin's ANCM runs finds them finished).
     twin = {s.name: s.fingerprint() for s in Study.from_file(REPO / f"cases/{name}.toml").plan()}
     kernel = Study.from_file(REPO / f"cases/{name}-kernel.toml").plan()
     assert sorted(s.name for s in kernel) == sorted(twin)
+    expected = {"ancm": set(), "ancm-rw": {"load.rigid_wall_table"}, "sph": {"sph.hoop_term"}}
     for s in kernel:
         mine, theirs = s.fingerprint(), twin[s.name]
-        if s.model != "sph":
-            assert mine == theirs
-            continue
-        assert s.case.sph_parameters.hoop_term == "kernel"
         differ = {k for k in mine["case"] if mine["case"][k] != theirs["case"][k]}
-        assert differ == {"sph.hoop_term"}
+        assert differ == expected[s.model], s.name
+        assert {k: v for k, v in mine.items() if k != "case"} == {
+            k: v for k, v in theirs.items() if k != "case"
+        }
+        if s.model == "sph":
+            assert s.case.sph_parameters.hoop_term == "kernel"
+        if s.model == "ancm-rw":
+            table = Path(mine["case"]["load.rigid_wall_table"])
+            assert table.name == Path(theirs["case"]["load.rigid_wall_table"]).stem + "-kernel.h5"
 
 
 @pytest.mark.serial
