@@ -191,7 +191,12 @@ def test_front_measures_of_a_synthetic_front():
 
 @pytest.mark.parametrize(
     ("study_file", "level"),
-    [("study-axisymmetric.toml", 0), ("study-axisymmetric-R0_48.toml", 1)],
+    [
+        ("study-axisymmetric.toml", 0),
+        ("study-axisymmetric-R0_48.toml", 1),
+        ("study-axisymmetric-kernel.toml", 0),
+        ("study-axisymmetric-R0_48-kernel.toml", 1),
+    ],
 )
 def test_the_axisymmetric_study_files_are_the_joint_levels(study_file, level):
     # the study at a resolution is that level of the joint convergence: same spacing, mesh and
@@ -215,8 +220,27 @@ def test_the_axisymmetric_study_files_are_the_joint_levels(study_file, level):
     assert case.substrate.geometry == "axisymmetric" and case.run.dt_s in (None, 0.0)
     # the ANCM variants (no contact) step at 0.9 of their stable step in both
     for model in ("ancm", "ancm-rw"):
-        assert study.model_overrides[model] == {"run.max_dt_s": 0.0}
+        own = dict(study.model_overrides[model])
+        own.pop("load.rigid_wall_table", None)  # (the kernel files' ancm-rw: the kernel table)
+        assert own == {"run.max_dt_s": 0.0}
         assert expected[f"{model}@run.max_dt_s"] == 0.0
+
+
+def test_droplet_settings_reach_the_coupled_runs_alone():
+    # joint_convergence.py --droplet-set: the coupled droplet's spec takes the setting, the ANCM
+    # runs' specs stay those of the default level (so the default runs are reused)
+    from ancm_fenicsx.study.joint import plan_level
+
+    cases = [REPO / "cases/case1.toml"]
+    lv = LEVELS[0]
+    plain = {s.model: s.fingerprint() for s in plan_level(cases, lv, ["sph", "ancm"], None)}
+    kernel = plan_level(cases, lv, ["sph", "ancm"], None, {"sph.hoop_term": "kernel"})
+    for s in kernel:
+        differ = {k for k, v in s.fingerprint()["case"].items() if plain[s.model]["case"][k] != v}
+        assert differ == ({"sph.hoop_term"} if s.model == "sph" else set())
+        assert s.case.sph_parameters.hoop_term == ("kernel" if s.model == "sph" else "analytic")
+    with pytest.raises(ValueError, match="sph.KEY"):
+        plan_level(cases, lv, ["sph"], None, {"run.dt_s": 1e-7})
 
 
 def _table(series: dict[str, list[float]]) -> dict:
