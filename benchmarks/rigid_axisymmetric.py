@@ -1,8 +1,10 @@
-"""The ring droplet on the rigid wall: convergence in spacing and a sound-speed sweep.
+"""The ring droplet on the rigid wall: convergence in spacing, a sound-speed sweep, packings.
 
     python benchmarks/rigid_axisymmetric.py convergence --runs results/rigid-axi \\
         --out docs/figures/rigid-axisymmetric
     python benchmarks/rigid_axisymmetric.py sound-speed --runs results/rigid-axi \\
+        --out docs/figures/rigid-axisymmetric
+    python benchmarks/rigid_axisymmetric.py seeds --runs results/rigid-axi \\
         --out docs/figures/rigid-axisymmetric
 
 Case 1's droplet (``cases/case1.toml``, its ``[sph]`` parameters) with
@@ -16,7 +18,10 @@ times, the early impulse over Wagner's at 25 and 75 us, the square-root fit of t
 the three finest spacings the observed order, Richardson value and GCI
 (:mod:`ancm_fenicsx.study.convergence`), with the peaks against the published anchors.
 ``sound-speed`` runs R0/64 to 0.4 ms at c0 = 20, 40, 80 U0 and adds the contact line's Mach
-number. Each writes ``NAME.json``, ``NAME.md`` and ``NAME.png`` into ``--out``; every run's
+number. ``seeds`` runs realisations of the initial packing (its jitter's seed; 12 at R0/24 at
+c0 = 20 and 40 U0, 6 at R0/48, to 0.6 ms since contact) and compares each seed's averaged peak,
+and the averaged peak of the seeds' mean force history, with the 3D R0/24 droplet's
+(``cases/loads/rigid-wall-packed-R0_24.h5``). Each writes ``NAME.json``, ``NAME.md`` and ``NAME.png`` into ``--out``; every run's
 history is kept in ``--runs`` (``R0_<n>-c<c0>.npz``) and reused when it reaches the end time
 asked (``run`` makes one of them alone). Results and costs: docs/rigid_wall_convergence.md.
 """
@@ -58,6 +63,13 @@ END_TIMES_S = (3e-3, 3e-3, 0.8e-3, 0.8e-3)
 SWEEP_SPACING = 64
 SWEEP_C0_M_S = (40.0, 80.0, 160.0)
 SWEEP_END_TIME_S = 0.4e-3
+#: ``seeds``: (R0 / dx, c0 [m/s] or None for the case's, number of seeds) of each group, the
+#: end time [s since the start], the window [s since contact] of the mean history's swing
+SEED_GROUPS = ((24, None, 12), (24, 80.0, 12), (48, None, 6))
+SEED_END_TIME_S = 0.65e-3
+SWING_WINDOW_S = (0.15e-3, 0.45e-3)
+#: the 3D packed droplet's R0/24 rigid-wall table, whose wall force ``seeds`` compares with
+REFERENCE_3D = REPO / "cases" / "loads" / "rigid-wall-packed-R0_24.h5"
 
 __all__ = [
     "ANCHORS",
@@ -66,15 +78,20 @@ __all__ = [
     "load_or_run",
     "markdown_table",
     "run_one",
+    "seeds",
     "sound_speed",
 ]
 
 
-def run_one(n: int, c0_m_s: float | None, end_time_s: float, path: Path) -> dict:
+def run_one(
+    n: int, c0_m_s: float | None, end_time_s: float, path: Path, seed: int | None = None
+) -> dict:
     """Run the ring droplet of case 1 at ``dx = R0/n`` and sound speed ``c0_m_s`` (the case's
     if None) to ``end_time_s`` (s since the start) against the rigid wall with nodes every
-    ``dx``; save the history to ``path`` (npz) and return its metadata."""
+    ``dx``, its packing jittered with ``seed`` (None: the package's droplet); save the history
+    to ``path`` (npz) and return its metadata."""
     from ancm_fenicsx.config import load_case
+    from sph.axisymmetric.droplet import JITTER_SEED
     from sph.axisymmetric.rigid import run_rigid_wall_axisymmetric
 
     base = load_case(CASE).droplet
@@ -87,6 +104,7 @@ def run_one(n: int, c0_m_s: float | None, end_time_s: float, path: Path) -> dict
     r = run_rigid_wall_axisymmetric(
         d.radius_m, d.speed_m_s, d.density_kg_m3, d.kinematic_viscosity_m2_s,
         dx_m=p.dx_m, end_time_s=end_time_s, params=p, wall_spacing_m=p.dx_m,
+        packing_seed=JITTER_SEED if seed is None else seed,
     )  # fmt: skip
     meta = {
         "n": n, "dx_m": r.dx_m, "c0_m_s": r.c0_m_s, "end_time_s": float(r.time_s[-1]),
@@ -95,6 +113,7 @@ def run_one(n: int, c0_m_s: float | None, end_time_s: float, path: Path) -> dict
         "radius_m": d.radius_m, "speed_m_s": d.speed_m_s, "density_kg_m3": d.density_kg_m3,
         "kinematic_viscosity_m2_s": d.kinematic_viscosity_m2_s,
         "momentum_balance_error": r.momentum_balance_error,
+        "packing_seed": JITTER_SEED if seed is None else seed,
     }  # fmt: skip
     path.parent.mkdir(parents=True, exist_ok=True)
     np.savez(path, time_s=r.time_s, force_N=r.force_N, meta=json.dumps(meta))
@@ -102,18 +121,19 @@ def run_one(n: int, c0_m_s: float | None, end_time_s: float, path: Path) -> dict
 
 
 def load_or_run(
-    runs: Path, n: int, c0_m_s: float | None, end_time_s: float
+    runs: Path, n: int, c0_m_s: float | None, end_time_s: float, seed: int | None = None
 ) -> tuple[np.ndarray, np.ndarray, dict]:
     """The history ``(t_s, force_N, meta)`` of one run from ``runs``, run first if absent or
-    shorter than ``end_time_s``."""
-    path = runs / f"R0_{n}-c{'case' if c0_m_s is None else f'{c0_m_s:g}'}.npz"
+    shorter than ``end_time_s`` (``seed``: as :func:`run_one`)."""
+    tail = "" if seed is None else f"-s{seed}"
+    path = runs / f"R0_{n}-c{'case' if c0_m_s is None else f'{c0_m_s:g}'}{tail}.npz"
     if path.is_file():
         with np.load(path) as z:
             meta = json.loads(str(z["meta"]))
             if meta["end_time_s"] >= end_time_s * (1 - 1e-9):
                 return z["time_s"], z["force_N"], meta
     print(f"running R0/{n}, c0 = {c0_m_s or 'case'} m/s, to {end_time_s * 1e3:g} ms", flush=True)
-    meta = run_one(n, c0_m_s, end_time_s, path)
+    meta = run_one(n, c0_m_s, end_time_s, path, seed)
     print(json.dumps(meta), flush=True)
     with np.load(path) as z:
         return z["time_s"], z["force_N"], meta
@@ -277,6 +297,90 @@ def sound_speed(runs_dir: Path, out: Path, n: int = SWEEP_SPACING, c0s=SWEEP_C0_
     return [r["metrics"] for r in runs]
 
 
+def _reference_3d() -> tuple[np.ndarray, np.ndarray]:
+    """The 3D packed droplet's R0/24 wall force (times since contact, N): its table's history."""
+    import h5py
+
+    with h5py.File(REFERENCE_3D) as h:
+        return h["wall/time_s"][()], h["wall/force_N"][()]
+
+
+def _seed_group(runs_dir: Path, n: int, c0: float | None, k: int, grid: np.ndarray) -> dict:
+    """One group of :func:`seeds`: each seed's averaged peak and the seeds' mean history."""
+    from sph.axisymmetric.droplet import JITTER_SEED
+    from sph.impact import FORCE_WINDOW_S, moving_average
+
+    seeds = [JITTER_SEED, *range(1, k)]
+    rows, forces = [], []
+    for seed in seeds:
+        t, f, meta = load_or_run(runs_dir, n, c0, SEED_END_TIME_S, seed)
+        since = t - meta["impact_time_s"]
+        avg = moving_average(since, f, FORCE_WINDOW_S)
+        i = int(np.argmax(avg))
+        rows.append({"seed": seed, "peak_avg_N": float(avg[i]), "t_peak_s": float(since[i])})
+        forces.append(np.interp(grid, since, f))
+    mean = moving_average(grid, np.mean(forces, axis=0), FORCE_WINDOW_S)
+    i = int(np.argmax(mean))
+    c0_m_s = meta["c0_m_s"]
+    return {"n": n, "c0_m_s": c0_m_s, "c0_U0": c0_m_s / meta["speed_m_s"], "seeds": rows,
+            "mean_history_peak_avg_N": float(mean[i]), "mean_history_t_peak_s": float(grid[i]),
+            "mean_history_avg_N": mean}  # fmt: skip
+
+
+def seeds(runs_dir: Path, out: Path, groups=SEED_GROUPS) -> list[dict]:
+    """Realisations of the packing (:data:`SEED_GROUPS`): each seed's 0.1 ms-averaged peak, the
+    averaged peak of the seeds' mean force history, and that history's ratio to the 3D R0/24
+    droplet's; ``seeds.json``, ``seeds.md``, ``seeds.png``."""
+    from sph.impact import FORCE_WINDOW_S, moving_average
+
+    t3, f3 = _reference_3d()
+    grid = np.arange(0.0, SEED_END_TIME_S - 0.05e-3, 0.1e-6)
+    ref = moving_average(grid, np.interp(grid, t3, f3), FORCE_WINDOW_S)
+    ref_peak = float(ref.max())
+    found = [_seed_group(runs_dir, n, c0, k, grid) for n, c0, k in groups]
+    swing = (grid > SWING_WINDOW_S[0]) & (grid < SWING_WINDOW_S[1])
+    rows = []
+    for g in found:
+        peaks = np.array([r["peak_avg_N"] for r in g["seeds"]]) / ref_peak - 1.0
+        ratio = g["mean_history_avg_N"][swing] / ref[swing]
+        g.update(mean_peak_rel=float(peaks.mean()), sd_peak_rel=float(peaks.std(ddof=1)),
+                 swing=[float(ratio.min()), float(ratio.max())])  # fmt: skip
+        mean_peak = g["mean_history_peak_avg_N"]
+        rows.append([f"R0/{g['n']}", f"{g['c0_U0']:g} U0", str(len(peaks)),
+                     f"{100 * peaks.min():+.1f} to {100 * peaks.max():+.1f} %",
+                     f"{100 * g['mean_peak_rel']:+.1f} +- {100 * g['sd_peak_rel']:.1f} %",
+                     f"{mean_peak:.5f} N ({100 * (mean_peak / ref_peak - 1):+.1f} %)",
+                     f"{g['swing'][0]:.2f}-{g['swing'][1]:.2f}"])  # fmt: skip
+    header = ["spacing", "c0", "seeds", "averaged peak, each seed", "mean +- sd",
+              "averaged peak of the mean history", "mean history / 3D, 0.15-0.45 ms"]  # fmt: skip
+    text = (f"## Packing realisations, rigid wall, against the 3D R0/24 droplet (c0 = 20 U0, "
+            f"averaged peak {ref_peak:.5f} N)\n\n" + markdown_table(header, rows))  # fmt: skip
+    _write_seeds(out, found, grid, ref, text)
+    return found
+
+
+def _write_seeds(out: Path, groups: list[dict], grid: np.ndarray, ref: np.ndarray, text: str):
+    """``seeds.json``, ``seeds.md`` and ``seeds.png`` (mean history over the 3D one)."""
+    from ancm_fenicsx.plots.style import pyplot, save
+
+    out.mkdir(parents=True, exist_ok=True)
+    data = [{k: v for k, v in g.items() if k != "mean_history_avg_N"} for g in groups]
+    (out / "seeds.json").write_text(json.dumps({"groups": data}, indent=2) + "\n")
+    (out / "seeds.md").write_text(text)
+    print(text)
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    for g in groups:
+        ax.plot(1e3 * grid, g["mean_history_avg_N"] / ref, lw=1.3,
+                label=f"R0/{g['n']}, c0 = {g['c0_U0']:g} U0, {len(g['seeds'])} seeds")  # fmt: skip
+    ax.axhline(1.0, color="k", lw=0.8, ls=":")
+    ax.set(xlabel="t since contact [ms]", ylabel="ring / 3D (0.1 ms-averaged)", ylim=(0.7, 1.3))
+    ax.set_title("the seeds' mean force history over the 3D R0/24 droplet's")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    save(fig, out / "seeds.png")
+
+
 def _write(out: Path, name: str, runs: list[dict], extra: dict, text: str) -> None:
     """``NAME.json`` (metrics and metadata per run, and ``extra``) and ``NAME.md``."""
     out.mkdir(parents=True, exist_ok=True)
@@ -337,7 +441,7 @@ def main(argv: list[str] | None = None) -> int:
     one.add_argument("--c0", type=float, default=None, help="sound speed [m/s]")
     one.add_argument("--end-time-s", type=float, required=True)
     one.add_argument("--runs", type=Path, default=REPO / "results" / "rigid-axi")
-    for name in ("convergence", "sound-speed"):
+    for name in ("convergence", "sound-speed", "seeds"):
         c = sub.add_parser(name, help=f"the {name} study")
         c.add_argument("--runs", type=Path, default=REPO / "results" / "rigid-axi")
         c.add_argument("--out", type=Path, default=REPO / "docs/figures/rigid-axisymmetric")
@@ -349,6 +453,8 @@ def main(argv: list[str] | None = None) -> int:
         load_or_run(args.runs, args.n, args.c0, args.end_time_s)
     elif args.command == "convergence":
         convergence(args.runs, args.out, args.spacings, args.end_times_s)
+    elif args.command == "seeds":
+        seeds(args.runs, args.out)
     else:
         sound_speed(args.runs, args.out)
     return 0

@@ -61,7 +61,8 @@ __all__ = ["semicircle_arcs", "relax_2d", "make_axisymmetric_droplet"]
 GHOST_ARCS = 3
 MAX_SHIFT_DX = 0.05
 #: Half-width of the uniform jitter of the arcs' points before the relaxation (in ``dx``)
-#: and the seed of its generator: the relaxed droplet depends only on ``R0/dx`` and ``h/dx``.
+#: and the default seed of its generator: the relaxed droplet depends only on ``R0/dx``,
+#: ``h/dx`` and the seed.
 JITTER_DX = 0.3
 JITTER_SEED = 28
 
@@ -170,6 +171,7 @@ def make_axisymmetric_droplet(
     density_kg_m3: float,
     gap_m: float | None = None,
     smoothing_ratio: float = 1.3,
+    packing_seed: int = JITTER_SEED,
 ) -> ParticleSet:
     """The axisymmetric droplet of radius ``R0`` (module docstring) above the wall ``z = 0``.
 
@@ -180,6 +182,9 @@ def make_axisymmetric_droplet(
         density_kg_m3: Reference density ``rho0`` (kg/m^3).
         gap_m: Distance of the particle nearest the wall to ``z = 0`` (m), default ``dx``.
         smoothing_ratio: ``h / dx`` the points are relaxed for.
+        packing_seed: Seed of the jitter before the relaxation; the default
+            :data:`JITTER_SEED` is the package's droplet, another seed another realisation of
+            the same packing (docs/sph_axisymmetric.md, "Rigid wall against the 3D droplet").
 
     Returns:
         The :class:`sph.droplet.ParticleSet` (positions ``(r, 0, z)``, ring masses).
@@ -194,7 +199,7 @@ def make_axisymmetric_droplet(
     inner, _ = semicircle_arcs(n_arcs)
     ghosts, _ = semicircle_arcs(n_arcs + GHOST_ARCS)
     ghosts = ghosts[inner.shape[0] :]
-    inner = inner + np.random.default_rng(JITTER_SEED).uniform(-JITTER_DX, JITTER_DX, inner.shape)
+    inner = inner + np.random.default_rng(packing_seed).uniform(-JITTER_DX, JITTER_DX, inner.shape)
     inner[:, 0] = np.maximum(np.abs(inner[:, 0]), 0.05)  # (r > 0: the axis is a mirror)
     movable = np.zeros(inner.shape[0] + ghosts.shape[0], dtype=bool)
     movable[: inner.shape[0]] = True

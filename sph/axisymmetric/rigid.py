@@ -25,6 +25,7 @@ from ..contact import ContactResult
 from ..rigid import RigidWallResult, _march_against_wall, _rigid_wall_parameters
 from ..solver import SPHParameters
 from .contact import compute_segment_contact, flat_wall_line
+from .droplet import JITTER_SEED
 from .solver import AxisymmetricDropletSolver
 
 __all__ = ["run_rigid_wall_axisymmetric"]
@@ -43,6 +44,7 @@ def run_rigid_wall_axisymmetric(
     max_steps: int | None = None,
     on_step: Callable[[float, npt.NDArray[np.float64], ContactResult], None] | None = None,
     smoothing: str = "adaptive",
+    packing_seed: int = JITTER_SEED,
     **overrides: Any,
 ) -> RigidWallResult:
     """Run the axisymmetric droplet against the rigid wall ``z = 0`` (module docstring).
@@ -56,6 +58,8 @@ def run_rigid_wall_axisymmetric(
             every step (module docstring).
         smoothing: The rings' smoothing lengths, one of
             :data:`sph.axisymmetric.solver.SMOOTHING_OPTIONS`.
+        packing_seed: The initial droplet's jitter seed (default the package's droplet,
+            :func:`sph.axisymmetric.droplet.make_axisymmetric_droplet`).
 
     Returns:
         The :class:`sph.RigidWallResult` (``force_vector_N`` has zero ``x, y``: the
@@ -64,7 +68,13 @@ def run_rigid_wall_axisymmetric(
     p = _rigid_wall_parameters(params, dx_m, overrides)
     t_start = time.perf_counter()
     solver = AxisymmetricDropletSolver.from_droplet(
-        radius_m, speed_m_s, density_kg_m3, kinematic_viscosity_m2_s, p, smoothing=smoothing
+        radius_m,
+        speed_m_s,
+        density_kg_m3,
+        kinematic_viscosity_m2_s,
+        p,
+        smoothing=smoothing,
+        packing_seed=packing_seed,
     )
     law, m_ref = solver.contact_law, solver.reference_mass_kg
     extent = 6.0 * radius_m if wall_half_width_m is None else float(wall_half_width_m)

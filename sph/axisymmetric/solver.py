@@ -27,7 +27,7 @@ from ..equations import pressures_into
 from ..parameters import HOOP_TERMS, TENSILE_CORRECTIONS
 from ..solver import DropletSolver, SPHParameters
 from ..threads import sized_call
-from .droplet import make_axisymmetric_droplet
+from .droplet import JITTER_SEED, make_axisymmetric_droplet
 from .equations import (
     AxisymmetricConstants,
     continuity_rates_into,
@@ -110,6 +110,7 @@ class AxisymmetricDropletSolver(DropletSolver):
         params: SPHParameters | None = None,
         gap_m: float | None = None,
         smoothing: str = "adaptive",
+        packing_seed: int = JITTER_SEED,
     ) -> AxisymmetricDropletSolver:
         """The droplet of :func:`sph.axisymmetric.droplet.make_axisymmetric_droplet`.
 
@@ -123,13 +124,14 @@ class AxisymmetricDropletSolver(DropletSolver):
             params: Numerical parameters (defaults derived from ``R0`` and ``U0``).
             gap_m: Distance of the particle nearest the wall to ``z = 0`` (m), default ``dx``.
             smoothing: One of :data:`SMOOTHING_OPTIONS`.
+            packing_seed: The initial droplet's jitter seed (``make_axisymmetric_droplet``).
         """
         p = params or SPHParameters()
         if not p.is_resolved:  # (a case's parameters come resolved: sph.parameters)
             p = p.resolve(radius_m, speed_m_s, density_kg_m3)
         assert p.dx_m is not None
         particles = make_axisymmetric_droplet(
-            radius_m, p.dx_m, speed_m_s, density_kg_m3, gap_m, p.smoothing_ratio
+            radius_m, p.dx_m, speed_m_s, density_kg_m3, gap_m, p.smoothing_ratio, packing_seed
         )
         return cls(particles, density_kg_m3, kinematic_viscosity_m2_s, p, smoothing)
 

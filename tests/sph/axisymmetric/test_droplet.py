@@ -29,6 +29,24 @@ def test_droplet_mass_is_the_spheres_and_placement_as_in_3d(n_radius):
     assert abs(area.sum() / (0.5 * math.pi * R0_M**2) - 1.0) < 0.02
 
 
+@pytest.mark.parametrize("seed", [1, 7])
+def test_another_packing_seed_is_another_realisation_of_the_same_droplet(seed):
+    # the default seed is the package's droplet, bit for bit; another seed moves the rings (a
+    # different jitter before the relaxation) and keeps what the construction fixes: the
+    # sphere's mass to round-off, the ring count, the nearest ring one dx off the wall
+    from sph.axisymmetric.droplet import JITTER_SEED
+
+    dx = R0_M / 24
+    base = make_axisymmetric_droplet(R0_M, dx, U0_M_S, RHO_KG_M3)
+    same = make_axisymmetric_droplet(R0_M, dx, U0_M_S, RHO_KG_M3, packing_seed=JITTER_SEED)
+    other = make_axisymmetric_droplet(R0_M, dx, U0_M_S, RHO_KG_M3, packing_seed=seed)
+    assert np.array_equal(base.x_m, same.x_m) and np.array_equal(base.mass_kg, same.mass_kg)
+    assert other.n_particles == base.n_particles
+    assert np.abs(other.x_m - base.x_m).max() > 0.1 * dx
+    assert abs(other.mass_kg.sum() / DROPLET_MASS_KG - 1.0) < 1e-14
+    assert other.x_m[:, 2].max() == pytest.approx(-dx, rel=1e-12)
+
+
 def _run(solver, end_time_s):
     solver.compute_rates(None)
     while solver.time_s < end_time_s:
