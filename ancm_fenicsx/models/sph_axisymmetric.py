@@ -44,6 +44,8 @@ class AxisymmetricSPHCoupler(DropletCoupler):
         from sph.axisymmetric import AxisymmetricDropletSolver, SegmentCoupling
 
         self.ids, self.X_ref = _face_line(xy)
+        self._inv_dr = 1.0 / np.diff(self.X_ref[:, 0])
+        self._stretch = np.empty_like(self._inv_dr)
         self.droplet = _case_droplet(ctx, AxisymmetricDropletSolver)
         self.coupling = SegmentCoupling(self.droplet, substepping=ctx.case.sph.substepping)
         return f"{self.X_ref.shape[0] - 1:,} face segments"
@@ -55,6 +57,14 @@ class AxisymmetricSPHCoupler(DropletCoupler):
     def _face_fold(self) -> str:
         """The first crossed pair of the face line's nodes (:func:`face_fold`), or ""."""
         return face_fold(self.X0[:, 0], self.X_ref[:, 0])
+
+    def _face_stretch(self) -> tuple[float, float]:
+        """The smallest radial stretch of the face line's segments, and its inner node's
+        reference radius [m]."""
+        np.subtract(self.X0[1:, 0], self.X0[:-1, 0], out=self._stretch)
+        self._stretch *= self._inv_dr
+        k = int(self._stretch.argmin())
+        return float(self._stretch[k]), float(self.X_ref[k, 0])
 
 
 def face_fold(r_m: np.ndarray, r_ref_m: np.ndarray) -> str:

@@ -33,6 +33,7 @@ only).
 from __future__ import annotations
 
 import importlib
+import math
 import time
 from typing import Any
 
@@ -111,8 +112,15 @@ class DropletCoupler(BaseLoading):
 
     def _face_fold(self) -> str:
         """Rank 0: where the face at the start of the step (``X0``) has folded, for the energy
-        check's message; "" if it has not (default: not checked)."""
-        return ""
+        check's message; "" if it has not."""
+        raise NotImplementedError
+
+    def _face_stretch(self) -> tuple[float, float]:
+        """Rank 0: the face's smallest stretch at the start of the step (``X0``), the current
+        over the reference spacing of neighbouring nodes along the face (1 at rest, at most 0
+        on a fold), and the reference distance from the axis [m] where it is (a test every FE
+        step, allocating nothing)."""
+        raise NotImplementedError
 
     def _set_up_droplet(self, ctx: LoadingContext, xy: np.ndarray) -> None:
         """Rank 0: the face, the droplet and its contact, the exchange buffers."""
@@ -135,6 +143,9 @@ class DropletCoupler(BaseLoading):
             f"on rank 0, {threads} thread(s)"
         )
         self._row: dict[str, float] = {}
+        # FE steps that began on a folded face, the first one's t; the smallest stretch, its t
+        # and reference radius [s, m]
+        self._folds = np.array([0.0, math.nan, math.inf, math.nan, math.nan])
         self._impulse_z = 0.0
         self._outputs: list[tuple[float, str]] = []
         self.out = ctx.out
@@ -180,6 +191,7 @@ class DropletCoupler(BaseLoading):
         self.V[ids] = recv[:, 3:]
         np.multiply(self.V, dt, out=self.X1)
         self.X1 += self.X0
+        self._record_stretch(state.t_s)
         step = self.coupling.advance(dt, self.X0, self.X1, self.V)
         self._force_rows[:] = step.mean_nodal_force_N[ids]
         p = float(self.droplet.momentum_kg_m_s()[2])
@@ -212,6 +224,17 @@ class DropletCoupler(BaseLoading):
             "droplet/substeps": float(step.n_substeps),
         }
 
+    def _record_stretch(self, t_s: float) -> None:
+        """Count a step that begins on a folded face; keep the smallest stretch."""
+        stretch, where_m = self._face_stretch()
+        folds = self._folds
+        if stretch <= 0.0:
+            folds[0] += 1.0
+            if folds[0] == 1.0:
+                folds[1] = t_s
+        if stretch < folds[2]:
+            folds[2:] = stretch, t_s, where_m
+
     def record(self) -> dict[str, float]:
         return self._row
 
@@ -221,6 +244,7 @@ class DropletCoupler(BaseLoading):
             return {}
         state = self.coupling.checkpoint_state()
         state["coupler/impulse_z_N_s"] = np.array([self._impulse_z])
+        state["coupler/face_folds"] = self._folds.copy()
         state["coupler/output_times_s"] = np.array([t for t, _ in self._outputs])
         return state
 
@@ -231,6 +255,8 @@ class DropletCoupler(BaseLoading):
             return
         self.coupling.restore_state(saved)
         self._impulse_z = float(saved["coupler/impulse_z_N_s"][0])
+        if "coupler/face_folds" in saved:  # (a checkpoint written before it was recorded: the
+            self._folds[:] = saved["coupler/face_folds"]  # steps after the restart alone)
         times = [float(t) for t in saved["coupler/output_times_s"]]
         self._outputs = [(t, f"t{k:03d}") for k, t in enumerate(times)]
         path = self.out / "droplet.h5"
@@ -317,6 +343,19 @@ class DropletCoupler(BaseLoading):
                 np.abs(history.series("droplet/momentum_balance")).max(initial=0.0)
             ),
             "max_penetration_m": float(history.series("droplet/max_penetration").max(initial=0)),
+            **self._fold_summary(),
+        }
+
+    def _fold_summary(self) -> dict[str, Any]:
+        """The summary's face keys: folded steps, the first fold, the smallest stretch."""
+        n, first, stretch, t_s, where_m = self._folds
+        known = math.isfinite(stretch)
+        return {
+            "face_folded_steps": int(n),
+            "face_first_fold_time_s": float(first) if n else None,
+            "face_min_stretch": float(stretch) if known else None,
+            "face_min_stretch_time_s": float(t_s) if known else None,
+            "face_min_stretch_radius_m": float(where_m) if known else None,
         }
 
 
@@ -333,7 +372,46 @@ class SPHCoupler(DropletCoupler):
         self.ids, self.X_ref, quads = _face_grid(xy)
         self.droplet = _case_droplet(ctx, DropletSolver)
         self.coupling = SurfaceCoupling(self.droplet, quads, substepping=ctx.case.sph.substepping)
+        nx = int(np.count_nonzero(self.X_ref[:, 1] == self.X_ref[0, 1]))  # (the first row's)
+        self._grid_shape = (self.X_ref.shape[0] // nx, nx)
+        ref = self.X_ref.reshape(*self._grid_shape, 3)
+        self._inv_dx = 1.0 / (ref[:, 1:, 0] - ref[:, :-1, 0])
+        self._inv_dy = 1.0 / (ref[1:, :, 1] - ref[:-1, :, 1])
+        self._stretch_x, self._stretch_y = np.empty_like(self._inv_dx), np.empty_like(self._inv_dy)
         return f"{quads.shape[0]:,} face quads"
+
+    def _face_stretch(self) -> tuple[float, float]:
+        """The smallest stretch along the face grid's rows (x) and columns (y)."""
+        g = self.X0.reshape(*self._grid_shape, 3)
+        np.subtract(g[:, 1:, 0], g[:, :-1, 0], out=self._stretch_x)
+        np.subtract(g[1:, :, 1], g[:-1, :, 1], out=self._stretch_y)
+        self._stretch_x *= self._inv_dx
+        self._stretch_y *= self._inv_dy
+        kx, ky = int(self._stretch_x.argmin()), int(self._stretch_y.argmin())
+        sx, sy = self._stretch_x.flat[kx], self._stretch_y.flat[ky]
+        ny, nx = self._grid_shape
+        j, i = divmod(kx, nx - 1) if sx <= sy else divmod(ky, nx)
+        ref = self.X_ref.reshape(*self._grid_shape, 3)[j, i]
+        return float(min(sx, sy)), float(math.hypot(ref[0], ref[1]))
+
+    def _face_fold(self) -> str:
+        """The most crossed pair of the face grid's nodes along a row or column, or ""."""
+        if self._face_stretch()[0] > 0.0:
+            return ""
+        g, ref = self.X0.reshape(*self._grid_shape, 3), self.X_ref.reshape(*self._grid_shape, 3)
+        nx = self._grid_shape[1]
+        kx, ky = int(self._stretch_x.argmin()), int(self._stretch_y.argmin())
+        if self._stretch_x.flat[kx] <= self._stretch_y.flat[ky]:
+            j, i = divmod(kx, nx - 1)
+            a, b, axis = (j, i), (j, i + 1), 0
+        else:
+            j, i = divmod(ky, nx)
+            a, b, axis = (j, i), (j + 1, i), 1
+        name = "xy"[axis]
+        return (
+            f"the nodes of {name} = {ref[a][axis] * 1e3:.4g} and {ref[b][axis] * 1e3:.4g} mm "
+            f"now at {name} = {g[a][axis] * 1e3:.4g} and {g[b][axis] * 1e3:.4g} mm"
+        )
 
 
 def _case_droplet(ctx: LoadingContext, solver_class: type[Any]) -> Any:

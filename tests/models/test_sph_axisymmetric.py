@@ -224,3 +224,53 @@ def test_the_energy_check_says_whether_the_face_folded(shared_tmp, comm, monkeyp
         assert "gained energy" in message
         assert ("has folded (NODES)" in message) == folded
         assert ("unstable at this FE step" in message) == (not folded)
+
+
+def _line_coupler(r_mm):
+    # the section's coupler with only what its fold tests read: the face line at r_mm
+    from ancm_fenicsx.models.sph_axisymmetric import AxisymmetricSPHCoupler
+
+    c = AxisymmetricSPHCoupler.__new__(AxisymmetricSPHCoupler, None)
+    r_ref = np.arange(len(r_mm)) * 62.5e-6
+    c.X_ref = np.column_stack([r_ref, np.zeros_like(r_ref), np.zeros_like(r_ref)])
+    c.X0 = c.X_ref.copy()
+    c.X0[:, 0] = np.asarray(r_mm) * 1e-3
+    c._inv_dr = 1.0 / np.diff(r_ref)
+    c._stretch = np.empty(len(r_mm) - 1)
+    return c
+
+
+@pytest.mark.parametrize(
+    "r_mm, stretch, at_mm",
+    [([0.0, 0.0625, 0.125, 0.1875], 1.0, 0.0), ([0.0, 0.1, 0.15, 0.19], 0.04 / 0.0625, 0.125),
+     ([0.0, 0.2286, 0.2178, 0.2465], -0.0108 / 0.0625, 0.0625),
+     ([0.0, 0.0625, 0.0625, 0.2], 0.0, 0.0625)],
+    ids=["reference", "stretched", "crossed", "coincident"],
+)  # fmt: skip
+def test_the_face_stretch_of_every_step_and_the_fold_message(r_mm, stretch, at_mm):
+    # the smallest segment stretch (current over reference length, by hand) and where it is;
+    # a stretch at most 0 is a fold, which the energy check's message names
+    c = _line_coupler(r_mm)
+    got, where_m = c._face_stretch()
+    assert got == pytest.approx(stretch, rel=1e-12, abs=1e-15)
+    assert where_m == pytest.approx(at_mm * 1e-3, abs=1e-15)
+    assert (c._face_fold() != "") == (stretch <= 0.0)
+
+
+def test_a_run_counts_the_steps_that_began_on_a_folded_face(shared_tmp, comm, monkeypatch):
+    # every FE step made to begin on a folded face (stretch -0.5): the summary counts them all,
+    # from t = 0; the same run unfolded counts none (the R0/24 ring droplet on 47,400 Pa)
+    from ancm_fenicsx.models.sph_axisymmetric import AxisymmetricSPHCoupler
+
+    plain = run(_case(), "sph", shared_tmp / "unfolded", comm, verbose=False)
+    monkeypatch.setattr(AxisymmetricSPHCoupler, "_face_stretch", lambda self: (-0.5, 1e-4))
+    folded = run(_case(), "sph", shared_tmp / "folded", comm, verbose=False)
+    if comm.rank == 0:
+        assert plain["face_folded_steps"] == 0 and plain["face_first_fold_time_s"] is None
+        # stretched or compressed by the droplet, but by less than a tenth on this stiff face
+        assert 0.9 < plain["face_min_stretch"] < 1.1 and plain["face_min_stretch_time_s"] > 0
+        assert folded["face_min_stretch"] == -0.5 and folded["face_min_stretch_radius_m"] == 1e-4
+        with h5py.File(shared_tmp / "folded" / "history.h5") as f:
+            n_steps = f["time"].shape[0]  # (one row per FE step, the initial state's included)
+        assert folded["face_folded_steps"] in (n_steps - 1, n_steps)
+        assert folded["face_first_fold_time_s"] == 0.0

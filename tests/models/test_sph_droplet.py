@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import h5py
 import numba
 import numpy as np
@@ -168,3 +170,36 @@ def test_a_contact_that_dimples_the_face_is_refused_up_front(case, dx_m, refused
     if comm.rank == 0:
         err = capsys.readouterr().err
         assert "indentation number" in err and "0.69" in err and "dx_m <= " in err
+
+
+@pytest.mark.parametrize(
+    "move, expected",
+    [
+        (None, ""),
+        (("x", 1, 2, 0.30), "the nodes of x = 0.125 and 0.25 mm now at x = 0.3 and 0.25 mm"),
+        (("y", 2, 1, 0.26), "the nodes of y = 0.125 and 0.25 mm now at y = 0.26 and 0.25 mm"),
+    ],
+    ids=["reference", "row", "column"],
+)
+def test_the_3d_face_grid_fold_names_the_crossed_nodes(move, expected):
+    # the 3D coupler's fold test on a 4 x 4 face grid (spacing 125 um): a node moved past its
+    # neighbour along a row (x) or a column (y) is a fold, named by its reference coordinates
+    from ancm_fenicsx.models.sph_droplet import SPHCoupler
+
+    c = SPHCoupler.__new__(SPHCoupler, None)
+    xs = np.arange(4) * 0.125e-3
+    gx, gy = np.meshgrid(xs, xs, indexing="xy")
+    c.X_ref = np.column_stack([gx.ravel(), gy.ravel(), np.zeros(16)])
+    c._grid_shape = (4, 4)
+    c._inv_dx, c._inv_dy = np.full((4, 3), 1 / 0.125e-3), np.full((3, 4), 1 / 0.125e-3)
+    c._stretch_x, c._stretch_y = np.empty((4, 3)), np.empty((3, 4))
+    c.X0 = c.X_ref.copy()
+    stretch, where_m = 1.0, 0.0
+    if move is not None:
+        axis, i, j, value_mm = move
+        c.X0[j * 4 + i, "xy".index(axis)] = value_mm * 1e-3
+        stretch = (0.25 - value_mm) / 0.125  # (the moved node against the next one)
+        where_m = math.hypot(0.125e-3 * i, 0.125e-3 * j)
+    got, at = c._face_stretch()
+    assert got == pytest.approx(stretch, rel=1e-12) and at == pytest.approx(where_m, abs=1e-15)
+    assert c._face_fold().startswith(expected) and (c._face_fold() == "") == (move is None)
