@@ -142,7 +142,8 @@ def _figure(pi_s, err_s, pi_t, err_t, variant: str, path: Path) -> None:
         ax.set_title(ERROR_METRICS[metric], fontsize=9)
         ax.set_xlabel(r"$\rho U_0^2 / E$")
     axes[0][0].set_ylabel(f"|error| of {variant.upper()} against SPH")
-    axes[0][0].legend(["cases 1-5 (U0 = 2 m/s)", "transfer (U0 = 3 m/s)", "10 %"], fontsize=8)
+    axes[0][0].legend([f"study, U0 = 2 m/s ({len(pi_s)} runs)", "transfer (U0 = 3 m/s)", "10 %"],
+                      fontsize=8)  # fmt: skip
     fig.tight_layout()
     fig.savefig(path, dpi=150)
     plt.close(fig)
