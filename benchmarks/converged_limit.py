@@ -1,22 +1,26 @@
 """The applicability limit with its error bars, from the converged study's folders.
 
-    .venv/bin/python benchmarks/converged_limit.py [--out docs/figures/study-converged]
+    .venv/bin/python benchmarks/converged_limit.py [--hoop-term kernel|analytic] [--out DIR]
 
-Reads (defaults in brackets):
+Reads, for the ring droplet's ``--hoop-term`` (``kernel``, the converged study's, or
+``analytic``, the package's default droplet; the folders' names carry a ``-kernel`` for the
+first):
 
 * the fine modulus sweep at the selected resolution, R0/48 on the 62.5 um face
-  (``ancm study cases/sweep-axisymmetric-R0_48.toml``) [results/sweep-axisymmetric-R0_48];
-* the whole study at that resolution and one coarser (``cases/study-axisymmetric-R0_48.toml``
-  and ``cases/study-axisymmetric.toml``, R0/24 on the paper's 125 um face)
-  [results/study-axisymmetric-R0_48, docs/figures/study-axisymmetric];
-* the joint convergence's table (``benchmarks/joint_convergence.py``)
-  [docs/figures/convergence-axisymmetric/convergence.json];
+  (``ancm study cases/sweep-axisymmetric-R0_48-kernel.toml``)
+  [results/sweep-axisymmetric-R0_48-kernel];
+* the whole study at that resolution and one coarser (``cases/study-axisymmetric-R0_48-kernel
+  .toml`` and ``cases/study-axisymmetric-kernel.toml``, R0/24 on the paper's 125 um face)
+  [results/study-axisymmetric-R0_48-kernel, docs/figures/study-axisymmetric-kernel];
+* the joint convergence's table (``benchmarks/joint_convergence.py --droplet-set
+  sph.hoop_term=kernel``) [docs/figures/convergence-axisymmetric-kernel/convergence.json];
 * the 3D R0/24 study's ``critical.json`` [docs/figures/parametric-packed].
 
-Writes into ``--out``: ``critical.json`` (per ANCM variant and metric: the 10 % limit on the
-curve of the sweep's samples and the R0/48 study's together, rho U0^2 / E and rho U0^2 / mu
-there, the GCI bar and the resolution bar of :mod:`ancm_fenicsx.study.error_bar`, the two whole
-studies' limits and the 3D study's; under ``crossings``, the paper's criterion on the sweep),
+Writes into ``--out`` [docs/figures/study-converged; ``-analytic`` appended for the analytic
+droplet]: ``critical.json`` (per ANCM variant and metric: the 10 % limit on the curve of the
+sweep's samples and the R0/48 study's together, rho U0^2 / E and rho U0^2 / mu there, the GCI
+bar and the resolution bar of :mod:`ancm_fenicsx.study.error_bar`, the two whole studies'
+limits and the 3D study's; under ``crossings``, the paper's criterion on the sweep),
 ``limits.md`` (the same as a table, printed too) and ``error_vs_E.png`` (the sweep's errors
 against E, each with the uncertainty of the nearest converged case as its error bar).
 """
@@ -41,6 +45,8 @@ REPO = Path(__file__).resolve().parents[1]
 #: the joint convergence's cases (benchmarks/joint_convergence.py) and the selected level
 CASES = ("case1", "case3", "case5")
 SELECTED_LEVEL_INDEX = 1  # the table's values are finest first: R0/96, R0/48, R0/24
+#: ``--hoop-term``: the tail of its input folders' names and of its output folder's
+HOOP_TERM_FOLDERS = {"kernel": ("-kernel", ""), "analytic": ("", "-analytic")}
 
 
 def _read(path: Path) -> dict:
@@ -94,17 +100,22 @@ def _error_bars(curve: dict, conv: dict, moduli: dict) -> dict:
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--sweep", type=Path, default=REPO / "results/sweep-axisymmetric-R0_48")
-    p.add_argument("--study", type=Path, default=REPO / "results/study-axisymmetric-R0_48")
-    p.add_argument("--coarse", type=Path, default=REPO / "docs/figures/study-axisymmetric")
-    p.add_argument(
-        "--convergence",
-        type=Path,
-        default=REPO / "docs/figures/convergence-axisymmetric/convergence.json",
-    )
+    p.add_argument("--hoop-term", choices=HOOP_TERM_FOLDERS, default="kernel")
+    for name in ("sweep", "study", "coarse", "convergence", "out"):
+        p.add_argument(f"--{name}", type=Path, default=None, help="(default: --hoop-term's)")
     p.add_argument("--reference-3d", type=Path, default=REPO / "docs/figures/parametric-packed")
-    p.add_argument("--out", type=Path, default=REPO / "docs/figures/study-converged")
     args = p.parse_args()
+    tail, out_tail = HOOP_TERM_FOLDERS[args.hoop_term]
+    defaults = {
+        "sweep": f"results/sweep-axisymmetric-R0_48{tail}",
+        "study": f"results/study-axisymmetric-R0_48{tail}",
+        "coarse": f"docs/figures/study-axisymmetric{tail}",
+        "convergence": f"docs/figures/convergence-axisymmetric{tail}/convergence.json",
+        "out": f"docs/figures/study-converged{out_tail}",
+    }
+    for name, path in defaults.items():
+        if getattr(args, name) is None:
+            setattr(args, name, REPO / path)
     sweep = _read(args.sweep / "critical.json")
     studies = {
         "R0_48": _read(args.study / "critical.json"),
@@ -135,6 +146,7 @@ def main() -> int:
         **out,
         "crossings": crossings,
         "resolution": "R0/48, 62.5 um face: the sweep's and the whole study's samples",
+        "hoop_term": args.hoop_term,
     }
     (args.out / "critical.json").write_text(json.dumps(doc, indent=2) + "\n")
     head = (
