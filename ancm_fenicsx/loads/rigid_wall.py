@@ -215,6 +215,7 @@ def make_rigid_wall_table(
         "n_particles": result.n_particles,
         "droplet_geometry": sph.geometry,
         "distribution": sph.distribution if sph.geometry == "3d" else "semicircle-arcs",
+        **({"hoop_term": sph.hoop_term} if sph.geometry == "axisymmetric" else {}),
         "contact_damping_ratio": sph.contact_damping_ratio,
         "sample_interval_s": sample_interval_s,
         "window_s": sample_interval_s,

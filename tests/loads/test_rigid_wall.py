@@ -192,8 +192,9 @@ def test_the_table_is_of_the_droplet_asked_for(coarse_table):
     n_rings = sum(round(math.pi * (k - 0.5)) for k in range(1, 9))
     if coarse_table["geometry"] == "axisymmetric":
         assert a["n_particles"] == n_rings
+        assert a["hoop_term"] == "analytic"  # (the case's, the default: which ring droplet)
     else:
-        assert a["n_particles"] > 10 * n_rings
+        assert a["n_particles"] > 10 * n_rings and "hoop_term" not in a
     # the wall impulse is the droplet's momentum lost, within the 0.6 ms: a good part of m U0
     assert 0.2 < a["wall_impulse_N_s"] / a["droplet_momentum_N_s"] < 1.0
 
