@@ -1,16 +1,18 @@
 """The whole study on the axisymmetric pair, timed: the selected resolution beside R0/24.
 
     mpirun --allow-run-as-root -n 2 .venv/bin/python benchmarks/bench_study.py \\
-        [--studies R0_48 R0_24] [--out results/bench-study]
+        [--studies R0_48-kernel R0_24-kernel R0_48 R0_24] [--out results/bench-study]
 
 Runs each study file from scratch (``recompute``: every run of it, two at once on one rank
 each, then its figures, table, report and ``critical.json``) and prints one row per study:
-runs, coupled droplets, wall time on the ranks given, and the slowest run. ``R0_48`` is
-``cases/study-axisymmetric-R0_48.toml`` (the resolution the joint convergence selects,
-docs/convergence.md), ``R0_24`` is ``cases/study-axisymmetric.toml`` (the paper's mesh); both
-are measured in the same call, one after the other. The 3D study (``cases/study.toml``, 28 runs
-at R0/24) is not rerun: its 4.4 hours on the same 2 cores are the figure recorded from its log
-(docs/performance.md), printed as such.
+runs, coupled droplets, wall time on the ranks given, and the slowest run. ``R0_48-kernel`` is
+``cases/study-axisymmetric-R0_48-kernel.toml``, the converged study (the resolution the joint
+convergence selects, docs/convergence.md, with the kernel hoop term), ``R0_24-kernel`` its
+twin on the paper's mesh; ``R0_48`` and ``R0_24`` are the same with the analytic hoop term
+(``cases/study-axisymmetric-R0_48.toml``, ``cases/study-axisymmetric.toml``). Those asked for
+are measured in the same call, one after the other (default: the two kernel studies). The 3D
+study (``cases/study.toml``, 28 runs at R0/24) is not rerun: its 4.4 hours on the same 2 cores
+are the figure recorded from its log (docs/performance.md), printed as such.
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ from mpi4py import MPI
 
 REPO = Path(__file__).resolve().parents[1]
 STUDIES = {
+    "R0_48-kernel": REPO / "cases/study-axisymmetric-R0_48-kernel.toml",
+    "R0_24-kernel": REPO / "cases/study-axisymmetric-kernel.toml",
     "R0_48": REPO / "cases/study-axisymmetric-R0_48.toml",
     "R0_24": REPO / "cases/study-axisymmetric.toml",
 }
@@ -56,7 +60,9 @@ def time_study(name: str, out: Path, comm: MPI.Comm) -> dict:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--studies", nargs="+", choices=sorted(STUDIES), default=list(STUDIES))
+    parser.add_argument(
+        "--studies", nargs="+", choices=sorted(STUDIES), default=["R0_48-kernel", "R0_24-kernel"]
+    )
     parser.add_argument("--out", type=Path, default=REPO / "results/bench-study")
     args = parser.parse_args()
     comm = MPI.COMM_WORLD
