@@ -207,8 +207,8 @@ class DropletCoupler(BaseLoading):
             )
             fold = self._face_fold()
             self._failure = gained + (
-                f"The impact face has folded ({fold}): a ring over a reversed segment is "
-                "pushed into the solid; the linear elastic face does not prevent it on a soft "
+                f"The impact face has folded ({fold}): a particle over the folded part is "
+                "pushed into the solid; the small-strain face does not prevent it on a soft "
                 "substrate at a fine face spacing (docs/sph_axisymmetric.md, hoop term)"
                 if fold
                 else f"The penalty contact is unstable at this FE step ({dt:.3g} s) and "
@@ -343,19 +343,7 @@ class DropletCoupler(BaseLoading):
                 np.abs(history.series("droplet/momentum_balance")).max(initial=0.0)
             ),
             "max_penetration_m": float(history.series("droplet/max_penetration").max(initial=0)),
-            **self._fold_summary(),
-        }
-
-    def _fold_summary(self) -> dict[str, Any]:
-        """The summary's face keys: folded steps, the first fold, the smallest stretch."""
-        n, first, stretch, t_s, where_m = self._folds
-        known = math.isfinite(stretch)
-        return {
-            "face_folded_steps": int(n),
-            "face_first_fold_time_s": float(first) if n else None,
-            "face_min_stretch": float(stretch) if known else None,
-            "face_min_stretch_time_s": float(t_s) if known else None,
-            "face_min_stretch_radius_m": float(where_m) if known else None,
+            **_face_keys(self._folds),
         }
 
 
@@ -389,7 +377,7 @@ class SPHCoupler(DropletCoupler):
         self._stretch_y *= self._inv_dy
         kx, ky = int(self._stretch_x.argmin()), int(self._stretch_y.argmin())
         sx, sy = self._stretch_x.flat[kx], self._stretch_y.flat[ky]
-        ny, nx = self._grid_shape
+        nx = self._grid_shape[1]
         j, i = divmod(kx, nx - 1) if sx <= sy else divmod(ky, nx)
         ref = self.X_ref.reshape(*self._grid_shape, 3)[j, i]
         return float(min(sx, sy)), float(math.hypot(ref[0], ref[1]))
@@ -412,6 +400,20 @@ class SPHCoupler(DropletCoupler):
             f"the nodes of {name} = {ref[a][axis] * 1e3:.4g} and {ref[b][axis] * 1e3:.4g} mm "
             f"now at {name} = {g[a][axis] * 1e3:.4g} and {g[b][axis] * 1e3:.4g} mm"
         )
+
+
+def _face_keys(folds: np.ndarray) -> dict[str, Any]:
+    """The summary's face keys of a coupler's ``_folds`` (folded steps, the first fold's time,
+    the smallest stretch, its time and reference radius)."""
+    n, first, stretch, t_s, where_m = folds
+    known = math.isfinite(stretch)
+    return {
+        "face_folded_steps": int(n),
+        "face_first_fold_time_s": float(first) if n else None,
+        "face_min_stretch": float(stretch) if known else None,
+        "face_min_stretch_time_s": float(t_s) if known else None,
+        "face_min_stretch_radius_m": float(where_m) if known else None,
+    }
 
 
 def _case_droplet(ctx: LoadingContext, solver_class: type[Any]) -> Any:
