@@ -9,7 +9,8 @@
 
 Case 1's droplet (``cases/case1.toml``, its ``[sph]`` parameters) with
 :func:`sph.axisymmetric.rigid.run_rigid_wall_axisymmetric`, wall nodes every ``dx``.
-``convergence`` runs R0/24 and R0/48 to 3 ms, R0/96 and R0/128 to 0.8 ms
+``convergence`` (``--hoop-term``: the ring droplet's, default case 1's) runs R0/24 and R0/48
+to 3 ms, R0/96 and R0/128 to 0.8 ms
 (``--spacings``, ``--end-times-s``: one end time per spacing, since the start) at the case's c0
 (20 U0) and reports, per spacing, the 0.1 ms-averaged and raw peaks and their times (also in
 ``rho U0^2 D0^2`` and ``D0/U0``), the raw/averaged peak ratio, the impulse since contact at fixed
@@ -21,8 +22,9 @@ the three finest spacings the observed order, Richardson value and GCI
 number. ``seeds`` runs realisations of the initial packing (its jitter's seed; 12 at R0/24 at
 c0 = 20 and 40 U0, 6 at R0/48, to 0.6 ms since contact) and compares each seed's averaged peak,
 and the averaged peak of the seeds' mean force history, with the 3D R0/24 droplet's
-(``cases/loads/rigid-wall-packed-R0_24.h5``). Each writes ``NAME.json``, ``NAME.md`` and ``NAME.png`` into ``--out``; every run's
-history is kept in ``--runs`` (``R0_<n>-c<c0>.npz``) and reused when it reaches the end time
+(``cases/loads/rigid-wall-packed-R0_24.h5``). Each writes ``NAME.json``, ``NAME.md`` and
+``NAME.png`` into ``--out``; every run's history is kept in ``--runs``
+(``R0_<n>-c<c0>[-s<seed>][-<hoop term>].npz``) and reused when it reaches the end time
 asked (``run`` makes one of them alone). Results and costs: docs/rigid_wall_convergence.md.
 """
 
@@ -84,12 +86,18 @@ __all__ = [
 
 
 def run_one(
-    n: int, c0_m_s: float | None, end_time_s: float, path: Path, seed: int | None = None
+    n: int,
+    c0_m_s: float | None,
+    end_time_s: float,
+    path: Path,
+    seed: int | None = None,
+    hoop_term: str | None = None,
 ) -> dict:
     """Run the ring droplet of case 1 at ``dx = R0/n`` and sound speed ``c0_m_s`` (the case's
     if None) to ``end_time_s`` (s since the start) against the rigid wall with nodes every
-    ``dx``, its packing jittered with ``seed`` (None: the package's droplet); save the history
-    to ``path`` (npz) and return its metadata."""
+    ``dx``, its packing jittered with ``seed`` (None: the package's droplet), with the hoop
+    term ``hoop_term`` (None: the case's); save the history to ``path`` (npz) and return its
+    metadata."""
     from ancm_fenicsx.config import load_case
     from sph.axisymmetric.droplet import JITTER_SEED
     from sph.axisymmetric.rigid import run_rigid_wall_axisymmetric
@@ -98,6 +106,8 @@ def run_one(
     overrides = {"sph.dx_m": base.radius_m / n}
     if c0_m_s is not None:
         overrides["sph.sound_speed_m_s"] = c0_m_s
+    if hoop_term is not None:
+        overrides["sph.hoop_term"] = hoop_term
     case = load_case(CASE, overrides)
     d, p = case.droplet, case.sph_parameters
     start = time.perf_counter()
@@ -114,6 +124,7 @@ def run_one(
         "kinematic_viscosity_m2_s": d.kinematic_viscosity_m2_s,
         "momentum_balance_error": r.momentum_balance_error,
         "packing_seed": JITTER_SEED if seed is None else seed,
+        "hoop_term": p.hoop_term,
     }  # fmt: skip
     path.parent.mkdir(parents=True, exist_ok=True)
     np.savez(path, time_s=r.time_s, force_N=r.force_N, meta=json.dumps(meta))
@@ -121,11 +132,16 @@ def run_one(
 
 
 def load_or_run(
-    runs: Path, n: int, c0_m_s: float | None, end_time_s: float, seed: int | None = None
+    runs: Path,
+    n: int,
+    c0_m_s: float | None,
+    end_time_s: float,
+    seed: int | None = None,
+    hoop_term: str | None = None,
 ) -> tuple[np.ndarray, np.ndarray, dict]:
     """The history ``(t_s, force_N, meta)`` of one run from ``runs``, run first if absent or
-    shorter than ``end_time_s`` (``seed``: as :func:`run_one`)."""
-    tail = "" if seed is None else f"-s{seed}"
+    shorter than ``end_time_s`` (``seed``, ``hoop_term``: as :func:`run_one`)."""
+    tail = ("" if seed is None else f"-s{seed}") + ("" if hoop_term is None else f"-{hoop_term}")
     path = runs / f"R0_{n}-c{'case' if c0_m_s is None else f'{c0_m_s:g}'}{tail}.npz"
     if path.is_file():
         with np.load(path) as z:
@@ -133,7 +149,7 @@ def load_or_run(
             if meta["end_time_s"] >= end_time_s * (1 - 1e-9):
                 return z["time_s"], z["force_N"], meta
     print(f"running R0/{n}, c0 = {c0_m_s or 'case'} m/s, to {end_time_s * 1e3:g} ms", flush=True)
-    meta = run_one(n, c0_m_s, end_time_s, path, seed)
+    meta = run_one(n, c0_m_s, end_time_s, path, seed, hoop_term)
     print(json.dumps(meta), flush=True)
     with np.load(path) as z:
         return z["time_s"], z["force_N"], meta
@@ -226,19 +242,28 @@ def _convergence_rows(table: dict[str, dict]) -> str:
     return markdown_table(header, rows)
 
 
-def _runs(runs_dir: Path, plan: list[tuple[int, float | None, float]]) -> list[dict]:
+def _runs(
+    runs_dir: Path, plan: list[tuple[int, float | None, float]], hoop_term: str | None = None
+) -> list[dict]:
     """Run (or reuse) and analyse every ``(n, c0, end)`` of ``plan``."""
     out = []
     for n, c0, end in plan:
-        t, f, meta = load_or_run(runs_dir, n, c0, end)
+        t, f, meta = load_or_run(runs_dir, n, c0, end, hoop_term=hoop_term)
         out.append({"t_s": t, "force_N": f, "meta": meta, "metrics": analyse(t, f, meta)})
     return out
 
 
-def convergence(runs_dir: Path, out: Path, spacings=SPACINGS, end_times_s=END_TIMES_S) -> dict:
-    """The convergence study: runs, tables, ``convergence.json``, ``convergence.md``, figure."""
-
-    runs = _runs(runs_dir, [(n, None, e) for n, e in zip(spacings, end_times_s, strict=True)])
+def convergence(
+    runs_dir: Path,
+    out: Path,
+    spacings=SPACINGS,
+    end_times_s=END_TIMES_S,
+    hoop_term: str | None = None,
+) -> dict:
+    """The convergence study: runs, tables, ``convergence.json``, ``convergence.md``, figure
+    (``hoop_term``: the ring droplet's, None for the case's)."""
+    plan = [(n, None, e) for n, e in zip(spacings, end_times_s, strict=True)]
+    runs = _runs(runs_dir, plan, hoop_term)
     for r in runs:
         r["label"] = f"R0/{r['meta']['n']}"
     common = set.intersection(*(set(r["metrics"]) for r in runs))
@@ -448,11 +473,13 @@ def main(argv: list[str] | None = None) -> int:
     c = sub.choices["convergence"]
     c.add_argument("--spacings", type=int, nargs="+", default=list(SPACINGS), help="R0 / dx")
     c.add_argument("--end-times-s", type=float, nargs="+", default=list(END_TIMES_S))
+    for parser in (one, c):
+        parser.add_argument("--hoop-term", default=None, help="the ring droplet's (case 1's)")
     args = p.parse_args(argv)
     if args.command == "run":
-        load_or_run(args.runs, args.n, args.c0, args.end_time_s)
+        load_or_run(args.runs, args.n, args.c0, args.end_time_s, hoop_term=args.hoop_term)
     elif args.command == "convergence":
-        convergence(args.runs, args.out, args.spacings, args.end_times_s)
+        convergence(args.runs, args.out, args.spacings, args.end_times_s, args.hoop_term)
     elif args.command == "seeds":
         seeds(args.runs, args.out)
     else:
