@@ -103,7 +103,7 @@ def run_one(
     from sph.axisymmetric.rigid import run_rigid_wall_axisymmetric
 
     base = load_case(CASE).droplet
-    overrides = {"sph.dx_m": base.radius_m / n}
+    overrides = {"sph.dx_m": base.radius_m / n, "sph.geometry": "axisymmetric"}
     if c0_m_s is not None:
         overrides["sph.sound_speed_m_s"] = c0_m_s
     if hoop_term is not None:
