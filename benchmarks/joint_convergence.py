@@ -68,13 +68,15 @@ def run_levels(args: argparse.Namespace, levels: list[Level]) -> None:
     from ancm_fenicsx.study.sweep import sweep
 
     out = Path(args.out)
-    settings = [f"{k}={v}" for k, v in args.droplet_set.items()]  # (as the --set of a table)
     for model in [m for m in MODELS if m in args.models]:
         for level in levels:
             table = None
             if model == "ancm-rw":
                 table = ensure_rigid_wall_table(
-                    _paths(args)[0], level, _table_path(out, level), droplet_settings=settings
+                    _paths(args)[0],
+                    level,
+                    _table_path(out, level),
+                    droplet_settings=args.droplet_set,
                 )
             start = time.perf_counter()
             specs = plan_level(_paths(args), level, [model], table, args.droplet_set)

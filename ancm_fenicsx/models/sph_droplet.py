@@ -368,33 +368,35 @@ class SPHCoupler(DropletCoupler):
         self._stretch_x, self._stretch_y = np.empty_like(self._inv_dx), np.empty_like(self._inv_dy)
         return f"{quads.shape[0]:,} face quads"
 
-    def _face_stretch(self) -> tuple[float, float]:
-        """The smallest stretch along the face grid's rows (x) and columns (y)."""
+    def _least_stretched(self) -> tuple[float, int, int, int]:
+        """The smallest stretch along the face grid's rows (axis 0, x) and columns (axis 1,
+        y), its axis and the grid indices ``(j, i)`` of the pair's first node."""
         g = self.X0.reshape(*self._grid_shape, 3)
         np.subtract(g[:, 1:, 0], g[:, :-1, 0], out=self._stretch_x)
         np.subtract(g[1:, :, 1], g[:-1, :, 1], out=self._stretch_y)
         self._stretch_x *= self._inv_dx
         self._stretch_y *= self._inv_dy
         kx, ky = int(self._stretch_x.argmin()), int(self._stretch_y.argmin())
-        sx, sy = self._stretch_x.flat[kx], self._stretch_y.flat[ky]
+        sx, sy = float(self._stretch_x.flat[kx]), float(self._stretch_y.flat[ky])
         nx = self._grid_shape[1]
-        j, i = divmod(kx, nx - 1) if sx <= sy else divmod(ky, nx)
+        if sx <= sy:
+            return (sx, 0, *divmod(kx, nx - 1))
+        return (sy, 1, *divmod(ky, nx))
+
+    def _face_stretch(self) -> tuple[float, float]:
+        """The smallest stretch along the face grid's rows and columns, and its distance from
+        the axis."""
+        stretch, _, j, i = self._least_stretched()
         ref = self.X_ref.reshape(*self._grid_shape, 3)[j, i]
-        return float(min(sx, sy)), float(math.hypot(ref[0], ref[1]))
+        return stretch, float(math.hypot(ref[0], ref[1]))
 
     def _face_fold(self) -> str:
         """The most crossed pair of the face grid's nodes along a row or column, or ""."""
-        if self._face_stretch()[0] > 0.0:
+        stretch, axis, j, i = self._least_stretched()
+        if stretch > 0.0:
             return ""
         g, ref = self.X0.reshape(*self._grid_shape, 3), self.X_ref.reshape(*self._grid_shape, 3)
-        nx = self._grid_shape[1]
-        kx, ky = int(self._stretch_x.argmin()), int(self._stretch_y.argmin())
-        if self._stretch_x.flat[kx] <= self._stretch_y.flat[ky]:
-            j, i = divmod(kx, nx - 1)
-            a, b, axis = (j, i), (j, i + 1), 0
-        else:
-            j, i = divmod(ky, nx)
-            a, b, axis = (j, i), (j + 1, i), 1
+        a, b = (j, i), ((j, i + 1) if axis == 0 else (j + 1, i))
         name = "xy"[axis]
         return (
             f"the nodes of {name} = {ref[a][axis] * 1e3:.4g} and {ref[b][axis] * 1e3:.4g} mm "

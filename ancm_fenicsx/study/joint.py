@@ -136,13 +136,13 @@ def ensure_rigid_wall_table(
     level: Level,
     path: str | Path,
     say: Callable[..., None] = print,
-    droplet_settings: Sequence[str] = (),
+    droplet_settings: Mapping[str, Any] | None = None,
 ) -> Path:
     """The ring droplet's rigid-wall table of a level at ``path``, made if absent (serial).
 
     Written to a temporary name and renamed, so an interrupted run leaves no table behind.
-    ``droplet_settings`` are ``"sph.KEY=VALUE"`` overrides of the droplet (e.g. its hoop term),
-    the same as the level's coupled runs get (:func:`plan_level`).
+    ``droplet_settings`` (``{"sph.KEY": value}``, e.g. its hoop term) are the droplet's, as
+    the level's coupled runs get them (:func:`plan_level`).
     """
     from ancm_fenicsx.config import load_case
     from ancm_fenicsx.loads.rigid_wall import make_rigid_wall_table
@@ -153,9 +153,8 @@ def ensure_rigid_wall_table(
     path.parent.mkdir(parents=True, exist_ok=True)
     probe = load_case(case_path)
     dx = level.dx_m(probe.droplet.radius_m)
-    case = load_case(
-        case_path, ["sph.geometry=axisymmetric", f"sph.dx_m={dx!r}", *droplet_settings]
-    )
+    overrides = {"sph.geometry": "axisymmetric", "sph.dx_m": dx, **(droplet_settings or {})}
+    case = load_case(case_path, overrides)
     tmp = path.with_name(path.name + ".part")
     make_rigid_wall_table(case, tmp, say=say)
     tmp.rename(path)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -292,3 +293,27 @@ def test_selection_markdown_states_the_level_and_each_metrics_distance():
     assert text.startswith("Selected: **R0_48**")
     assert "| case1:sph:a | 16.0 % | 4.0 % | 1.0 % | relative | R0_48 |" in text
     assert "Not converging (left out): case1:sph:b" in text
+
+
+def test_a_levels_table_is_made_of_the_droplet_the_settings_name(tmp_path, monkeypatch):
+    # ensure_rigid_wall_table hands the table maker case 1's ring droplet at the level's
+    # spacing with the droplet settings of --droplet-set (the maker itself is tested in
+    # tests/loads/test_rigid_wall.py); an existing table is not made again
+    from ancm_fenicsx.loads import rigid_wall
+    from ancm_fenicsx.study.joint import ensure_rigid_wall_table
+
+    made = []
+
+    def fake(case, path, say=print):
+        made.append(case)
+        Path(path).write_text("table")
+
+    monkeypatch.setattr(rigid_wall, "make_rigid_wall_table", fake)
+    lv, out = LEVELS[1], tmp_path / "t.h5"
+    settings = {"sph.hoop_term": "kernel"}
+    assert ensure_rigid_wall_table(REPO / "cases/case1.toml", lv, out, droplet_settings=settings)
+    ensure_rigid_wall_table(REPO / "cases/case1.toml", lv, out, droplet_settings=settings)
+    (case,) = made
+    assert out.read_text() == "table" and not out.with_name("t.h5.part").exists()
+    assert case.sph.geometry == "axisymmetric" and case.sph_parameters.hoop_term == "kernel"
+    assert case.sph.dx_m == pytest.approx(case.droplet.radius_m / 48, rel=1e-12)
