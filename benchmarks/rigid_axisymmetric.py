@@ -384,7 +384,9 @@ def seeds(runs_dir: Path, out: Path, groups=SEED_GROUPS) -> list[dict]:
     return found
 
 
-def _write_seeds(out: Path, groups: list[dict], grid: np.ndarray, ref: np.ndarray, text: str):
+def _write_seeds(
+    out: Path, groups: list[dict], grid: np.ndarray, ref: np.ndarray, text: str
+) -> None:
     """``seeds.json``, ``seeds.md`` and ``seeds.png`` (mean history over the 3D one)."""
     from ancm_fenicsx.plots.style import pyplot, save
 

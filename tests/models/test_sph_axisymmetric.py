@@ -271,6 +271,6 @@ def test_a_run_counts_the_steps_that_began_on_a_folded_face(shared_tmp, comm, mo
         assert 0.9 < plain["face_min_stretch"] < 1.1 and plain["face_min_stretch_time_s"] > 0
         assert folded["face_min_stretch"] == -0.5 and folded["face_min_stretch_radius_m"] == 1e-4
         with h5py.File(shared_tmp / "folded" / "history.h5") as f:
-            n_steps = f["time"].shape[0]  # (one row per FE step, the initial state's included)
-        assert folded["face_folded_steps"] in (n_steps - 1, n_steps)
+            n_steps = f["time"].shape[0]  # (one row per pass of the loop, t = 0's included)
+        assert folded["face_folded_steps"] == n_steps  # (the loop exchanges at every row)
         assert folded["face_first_fold_time_s"] == 0.0
