@@ -81,7 +81,9 @@ __all__ = [
     "bilinear_weights",
     "build_quad_bins",
     "compute_contact",
+    "contact_buffer",
     "closest_point_on_quad",
+    "finish_contact_result",
     "flat_quad_grid",
     "quad_normals",
     "tangent_eta",
@@ -114,6 +116,27 @@ class ContactResult:
     quad_index: npt.NDArray[np.int64]
     xi_eta: npt.NDArray[np.float64]
     gap_m: npt.NDArray[np.float64]
+
+    @classmethod
+    def empty(cls, n_particles: int, n_nodes: int) -> ContactResult:
+        """A result to be filled in place (the ``out`` of :func:`compute_contact` and
+        :func:`sph.axisymmetric.contact.compute_segment_contact`): arrays of the given sizes,
+        their values unset."""
+        return cls(
+            np.empty((n_particles, 3)),
+            np.empty((n_nodes, 3)),
+            np.empty(3),
+            0.0,
+            0.0,
+            0,
+            np.empty(n_particles, dtype=np.int64),
+            np.empty((n_particles, 2)),
+            np.empty(n_particles),
+        )
+
+    def fits(self, n_particles: int, n_nodes: int) -> bool:
+        """Whether this result's arrays have the sizes of ``n_particles`` and ``n_nodes``."""
+        return self.gap_m.shape == (n_particles,) and self.nodal_force_N.shape == (n_nodes, 3)
 
 
 @dataclass(frozen=True)
@@ -701,12 +724,12 @@ def _contact_particles(particles, surface, bins, law, out):
 
 
 @njit(cache=True)
-def _scatter_to_nodes(out, quads, n_nodes):
+def _scatter_to_nodes(out, quads, nodal):
     # -F N_a(xi, eta) on the quad's nodes; serial, in particle order: deterministic, race-free.
     force = out.force_N
     qidx = out.quad_index
     xieta = out.xi_eta
-    nodal = np.zeros((n_nodes, 3))
+    nodal[:] = 0.0
     for i in range(force.shape[0]):
         q = qidx[i]
         if q < 0:
@@ -718,7 +741,38 @@ def _scatter_to_nodes(out, quads, n_nodes):
             nodal[quads[q, 1], d] -= sh[1] * f
             nodal[quads[q, 2], d] -= sh[2] * f
             nodal[quads[q, 3], d] -= sh[3] * f
-    return nodal
+
+
+@njit(cache=True)
+def _column_sums(a, out):
+    """``out = a.sum(axis=0)`` of an (n >= 1, 3) array without numpy's reduction buffer: the
+    rows added in order from the first, the order (and so the bits) of numpy's sum over the
+    outer axis."""
+    for d in range(a.shape[1]):
+        out[d] = a[0, d]
+    for i in range(1, a.shape[0]):
+        for d in range(a.shape[1]):
+            out[d] += a[i, d]
+
+
+@njit(cache=True)
+def _active_extremes(contact_index, gap_m, distance_m):
+    """``(n_active, max_penetration_m, max_overlap_m)`` of the contacts whose index is >= 0:
+    their number, ``max(0, -min g)`` and ``max(0, max(d_c - g))`` (0 if none), without a
+    temporary array."""
+    n_active = 0
+    g_min = np.inf
+    g_max_overlap = -np.inf
+    for i in range(contact_index.shape[0]):
+        if contact_index[i] < 0:
+            continue
+        n_active += 1
+        g = gap_m[i]
+        g_min = min(g_min, g)
+        g_max_overlap = max(g_max_overlap, distance_m - g)
+    if n_active == 0:
+        return 0, 0.0, 0.0
+    return n_active, max(0.0, -g_min), max(0.0, g_max_overlap)
 
 
 def compute_contact(
@@ -729,6 +783,7 @@ def compute_contact(
     quads: npt.NDArray[np.int64],
     law: ContactLaw,
     bins: QuadBins | None = None,
+    out: ContactResult | None = None,
 ) -> ContactResult:
     """Penalty contact forces between particles and a bilinear quad surface.
 
@@ -742,9 +797,15 @@ def compute_contact(
         bins: Prebuilt :class:`QuadBins` for exactly these node positions (for a static
             surface); built here if ``None``. Its margin must be at least
             ``max(law.distance_m, law.search_depth_m)``.
+        out: A result of these sizes (:meth:`ContactResult.empty`) to fill in place and
+            return, so that a time loop allocates no arrays; a new one if ``None``.
 
     Returns:
-        The :class:`ContactResult`.
+        The :class:`ContactResult` (``out`` if given).
+
+    Raises:
+        ValueError: For arrays of inconsistent shapes, bins of too small a margin or an
+            ``out`` of other sizes.
     """
     x = np.ascontiguousarray(x_m, dtype=np.float64)
     v = np.ascontiguousarray(v_m_s, dtype=np.float64)
@@ -761,38 +822,33 @@ def compute_contact(
         bins = build_quad_bins(X, Q, margin)
     elif bins.margin_m < margin:
         raise ValueError("bins were built with a margin smaller than the contact law needs")
-    n = x.shape[0]
-    force = np.empty((n, 3))
-    qidx = np.empty(n, dtype=np.int64)
-    xieta = np.empty((n, 2))
-    gap = np.empty(n)
-    out = _ContactArrays(force, qidx, xieta, gap)
-    _contact_particles(_Points(x, v), _Surface(X, V, Q), bins._arrays, _law_constants(law), out)
-    nodal = _scatter_to_nodes(out, Q, X.shape[0])
-    return _contact_result(force, nodal, qidx, xieta, gap, law.distance_m)
+    res = contact_buffer(out, x.shape[0], X.shape[0])
+    arrays = _ContactArrays(res.particle_force_N, res.quad_index, res.xi_eta, res.gap_m)
+    _contact_particles(_Points(x, v), _Surface(X, V, Q), bins._arrays, _law_constants(law), arrays)
+    _scatter_to_nodes(arrays, Q, res.nodal_force_N)
+    return finish_contact_result(res, law.distance_m)
 
 
-def _contact_result(
-    force_N: npt.NDArray[np.float64],
-    nodal_N: npt.NDArray[np.float64],
-    quad_index: npt.NDArray[np.int64],
-    xi_eta: npt.NDArray[np.float64],
-    gap_m: npt.NDArray[np.float64],
-    distance_m: float,
-) -> ContactResult:
-    """Assemble the :class:`ContactResult` (with the penetration and overlap maxima)."""
-    active = quad_index >= 0
-    n_active = int(np.count_nonzero(active))
-    if n_active:
-        g = gap_m[active]
-        max_pen = float(max(0.0, -g.min()))
-        max_ovl = float(max(0.0, (distance_m - g).max()))
-    else:
-        max_pen = 0.0
-        max_ovl = 0.0
-    return ContactResult(
-        force_N, nodal_N, nodal_N.sum(axis=0), max_pen, max_ovl, n_active, quad_index, xi_eta, gap_m
+def contact_buffer(out: ContactResult | None, n_particles: int, n_nodes: int) -> ContactResult:
+    """``out`` checked against the sizes, or a new :meth:`ContactResult.empty`."""
+    if out is None:
+        return ContactResult.empty(n_particles, n_nodes)
+    if not out.fits(n_particles, n_nodes):
+        raise ValueError(
+            f"out has the sizes of {out.gap_m.shape[0]} particles and "
+            f"{out.nodal_force_N.shape[0]} nodes, not {n_particles} and {n_nodes}"
+        )
+    return out
+
+
+def finish_contact_result(res: ContactResult, distance_m: float) -> ContactResult:
+    """Set the resultant, the penetration and overlap maxima and the contact count of a
+    result whose per-particle arrays and nodal forces are filled (in place; returns ``res``)."""
+    _column_sums(res.nodal_force_N, res.total_force_N)
+    res.n_active, res.max_penetration_m, res.max_overlap_m = _active_extremes(
+        res.quad_index, res.gap_m, float(distance_m)
     )
+    return res
 
 
 def flat_quad_grid(

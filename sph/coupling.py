@@ -51,7 +51,8 @@ SUBSTEPPING = ("aligned", "straddling")
 
 @dataclass
 class CouplingStep:
-    """Result of :meth:`FaceCoupling.advance`.
+    """Result of :meth:`FaceCoupling.advance`. Its arrays are the coupling's buffers, filled
+    in place by every call: read (or copy) them before the next one.
 
     Attributes:
         nodal_impulse_N_s: Impulse received by each face node over the call (N s),
@@ -59,7 +60,6 @@ class CouplingStep:
         mean_nodal_force_N: ``nodal_impulse_N_s / Dt`` (N), the load to apply over the step.
         n_substeps: Number of SPH steps taken.
         max_penetration_m: Deepest penetration below the face seen during the call (m).
-        last: The contact result at the end of the call.
         pending_impulse_N_s: The total (over the nodes) impulse of the last sub-step after
             ``t0 + Dt``, which the next call delivers (N s), shape (3,); zero when aligned.
     """
@@ -68,7 +68,6 @@ class CouplingStep:
     mean_nodal_force_N: npt.NDArray[np.float64]
     n_substeps: int
     max_penetration_m: float
-    last: ContactResult
     pending_impulse_N_s: npt.NDArray[np.float64]
 
 
@@ -108,13 +107,31 @@ class FaceCoupling:
         self._start_nodal: npt.NDArray[np.float64] | None = None
         self._start_time_s = 0.0
         self._clock_s: float | None = None
+        self._work: _Workspace | None = None
 
     def _contact(
-        self, X: npt.NDArray[np.float64], V: npt.NDArray[np.float64], prepared: Any = None
+        self,
+        X: npt.NDArray[np.float64],
+        V: npt.NDArray[np.float64],
+        prepared: Any,
+        out: ContactResult,
     ) -> ContactResult:
         """The contact of the droplet's current state with the face at ``X`` (n_nodes, 3)
-        moving at ``V``; ``prepared`` is what :meth:`_prepare_step` returned."""
+        moving at ``V``, filled into ``out``; ``prepared`` is what :meth:`_prepare_step`
+        returned."""
         raise NotImplementedError
+
+    def _workspace(self, n_nodes: int) -> _Workspace:
+        """The call's buffers for a face of ``n_nodes`` (made on the first call)."""
+        if self._work is None or self._work.n_nodes != n_nodes:
+            self._work = _Workspace(self.solver.n_particles, n_nodes)
+        return self._work
+
+    def _free_result(self) -> ContactResult:
+        """The contact buffer whose nodal forces are not the last sub-step's (those, and in
+        straddling the start forces, the sub-step about to be taken no longer needs)."""
+        a, b = self._work.results
+        return b if a.nodal_force_N is self._last_nodal else a
 
     def _prepare_step(
         self, X0: npt.NDArray[np.float64], X1: npt.NDArray[np.float64], reach: float = 1.0
@@ -163,16 +180,24 @@ class FaceCoupling:
         if b_s <= a_s:
             return
         w_start, w_end = self._part_weights(a_s, b_s, end_s)
-        impulse += w_start * self._start_nodal
-        impulse += w_end * self._last_nodal
+        tmp = self._work.scratch
+        impulse += np.multiply(w_start, self._start_nodal, out=tmp)
+        impulse += np.multiply(w_end, self._last_nodal, out=tmp)
 
     def _pending(self, t1: float) -> npt.NDArray[np.float64]:
-        """The node-summed impulse of the last sub-step after ``t1`` (straddling)."""
-        s = self.solver
+        """The node-summed impulse of the last sub-step after ``t1`` (straddling), in the
+        workspace's 3-vector."""
+        s, out = self.solver, self._work.pending
+        out[:] = 0.0
         if self._start_nodal is None or s.time_s <= t1:
-            return np.zeros(3)
+            return out
         w_start, w_end = self._part_weights(t1, s.time_s, s.time_s)
-        return w_start * self._start_nodal.sum(axis=0) + w_end * self._last_nodal.sum(axis=0)
+        sums = self._work.node_sums
+        np.sum(self._start_nodal, axis=0, out=sums[0])
+        np.sum(self._last_nodal, axis=0, out=sums[1])
+        out += np.multiply(w_start, sums[0], out=sums[0])
+        out += np.multiply(w_end, sums[1], out=sums[1])
+        return out
 
     def advance(
         self,
@@ -198,21 +223,24 @@ class FaceCoupling:
         straddle = self.substepping == "straddling"
         X0 = np.ascontiguousarray(surface_x0_m, dtype=np.float64)
         X1 = np.ascontiguousarray(surface_x1_m, dtype=np.float64)
-        V = (X1 - X0) / dt_s if surface_v_m_s is None else np.asarray(surface_v_m_s, float)
+        work = self._workspace(X0.shape[0])
+        if surface_v_m_s is None:
+            V = np.divide(np.subtract(X1, X0, out=work.velocity), dt_s, out=work.velocity)
+        else:
+            V = np.asarray(surface_v_m_s, float)
         t0 = s.time_s if self._clock_s is None else self._clock_s
         t1 = t0 + dt_s
         bins = self._prepare_step(X0, X1, 2.0 if straddle else 1.0)
         if self._last_nodal is None:
-            res = self._contact(X0, V, bins)
+            res = self._contact(X0, V, bins, self._free_result())
             s.compute_rates(res.particle_force_N)
             self._last_nodal = res.nodal_force_N
-        impulse = np.zeros_like(X0)
+        impulse, Xw, tmp = work.impulse, work.face, work.scratch
+        impulse[:] = 0.0
         if straddle and self._start_nodal is not None:  # the last sub-step's part after t0
             self._add_part(impulse, t0, min(t1, s.time_s), s.time_s)
-        Xw = np.empty_like(X0)
         n_sub = 0
         pen = 0.0
-        res = None
         while s.time_s < t1 - 1e-12 * dt_s:
             t_start = s.time_s
             dt = min(s.compute_dt(), dt_s if straddle else t1 - t_start)
@@ -220,8 +248,8 @@ class FaceCoupling:
             w = max((s.time_s - t0) / dt_s, 0.0)
             w = w if straddle else min(w, 1.0)  # straddling: beyond 1 the face is extrapolated
             np.multiply(X0, 1.0 - w, out=Xw)
-            Xw += w * X1
-            res = self._contact(Xw, V, bins)
+            Xw += np.multiply(w, X1, out=tmp)
+            res = self._contact(Xw, V, bins, self._free_result())
             s.compute_rates(res.particle_force_N)
             s.kick(dt)
             if straddle:
@@ -229,15 +257,34 @@ class FaceCoupling:
                 self._last_nodal = res.nodal_force_N
                 self._add_part(impulse, t_start, min(t1, s.time_s), s.time_s)
             else:
-                impulse += 0.5 * dt * (self._last_nodal + res.nodal_force_N)
+                np.add(self._last_nodal, res.nodal_force_N, out=tmp)
+                impulse += np.multiply(0.5 * dt, tmp, out=tmp)
                 self._last_nodal = res.nodal_force_N
             pen = max(pen, res.max_penetration_m)
             n_sub += 1
         if straddle:
             self._clock_s = t1
-        if res is None:
-            res = self._contact(X1, V, bins)
-        return CouplingStep(impulse, impulse / dt_s, n_sub, pen, res, self._pending(t1))
+        mean = np.divide(impulse, dt_s, out=work.mean_force)
+        return CouplingStep(impulse, mean, n_sub, pen, self._pending(t1))
+
+
+class _Workspace:
+    """The arrays one :meth:`FaceCoupling.advance` call fills, made once per face size: two
+    contact results (the sub-step's and the one before it), the impulse and the mean force
+    it returns, the interpolated face, the node velocities and a scratch array (n_nodes, 3),
+    and the pending impulse's 3-vectors."""
+
+    def __init__(self, n_particles: int, n_nodes: int) -> None:
+        self.n_nodes = n_nodes
+        self.results = (
+            ContactResult.empty(n_particles, n_nodes),
+            ContactResult.empty(n_particles, n_nodes),
+        )
+        self.impulse, self.mean_force, self.face, self.velocity, self.scratch = (
+            np.empty((n_nodes, 3)) for _ in range(5)
+        )
+        self.pending = np.zeros(3)
+        self.node_sums = np.empty((2, 3))
 
 
 class SurfaceCoupling(FaceCoupling):
@@ -269,10 +316,14 @@ class SurfaceCoupling(FaceCoupling):
         self.quads = np.ascontiguousarray(quads, dtype=np.int64)
 
     def _contact(
-        self, X: npt.NDArray[np.float64], V: npt.NDArray[np.float64], prepared: Any = None
+        self,
+        X: npt.NDArray[np.float64],
+        V: npt.NDArray[np.float64],
+        prepared: Any,
+        out: ContactResult,
     ) -> ContactResult:
         s = self.solver
-        return compute_contact(s.x_m, s.v_m_s, X, V, self.quads, self.law, prepared)
+        return compute_contact(s.x_m, s.v_m_s, X, V, self.quads, self.law, prepared, out)
 
     def _prepare_step(
         self, X0: npt.NDArray[np.float64], X1: npt.NDArray[np.float64], reach: float = 1.0

@@ -253,7 +253,8 @@ def run_rigid_wall(
         on_step: Called as ``on_step(time_s, wall_nodes_m, contact)`` at ``t = 0`` and after
             every step, with the wall's node positions (n_nodes, 3) and the step's
             :class:`~sph.contact.ContactResult` (its ``nodal_force_N``: the force on every
-            wall node), e.g. to record the pressure the wall feels.
+            wall node), e.g. to record the pressure the wall feels. The result is one buffer
+            filled in place every step: copy what is kept beyond the call.
         **overrides: :class:`SPHParameters` fields.
 
     Returns:
@@ -270,13 +271,12 @@ def run_rigid_wall(
     X, quads = flat_quad_grid(half, spacing, 0.0)
     V = np.zeros_like(X)
     bins = build_quad_bins(X, quads, max(law.distance_m, law.search_depth_m))
-    last: list[ContactResult] = []
+    last = [ContactResult.empty(solver.n_particles, X.shape[0])]  # filled in place every step
 
     def contact_force(
         x: npt.NDArray[np.float64], v: npt.NDArray[np.float64]
     ) -> npt.NDArray[np.float64]:
-        last[:] = [compute_contact(x, v, X, V, quads, law, bins)]
-        return last[0].particle_force_N
+        return compute_contact(x, v, X, V, quads, law, bins, out=last[0]).particle_force_N
 
     return _march_against_wall(
         solver, contact_force, last, X, end_time_s, max_steps, on_step, speed_m_s, t_start
@@ -300,8 +300,8 @@ def _march_against_wall(
     Args:
         solver: The droplet, at ``t = 0``.
         contact_force: ``contact_force(x, v)``: the particle forces of the wall, which also
-            stores its :class:`ContactResult` as ``last[0]``.
-        last: The list ``contact_force`` fills.
+            fills the :class:`ContactResult` ``last[0]`` in place.
+        last: The one-element list of the result ``contact_force`` fills.
         wall_nodes_m: The wall's nodes as 3-vectors (n, 3), what ``on_step`` receives.
         end_time_s: Simulated time (s).
         max_steps: Optional cap on the number of steps.

@@ -193,7 +193,7 @@ class DropletCoupler(BaseLoading):
         self.X1 += self.X0
         self._record_stretch(state.t_s)
         step = self.coupling.advance(dt, self.X0, self.X1, self.V)
-        self._force_rows[:] = step.mean_nodal_force_N[ids]
+        np.take(step.mean_nodal_force_N, ids, axis=0, out=self._force_rows)
         p = float(self.droplet.momentum_kg_m_s()[2])
         self._impulse_z += float(step.nodal_impulse_N_s[:, 2].sum())
         pending_z = float(step.pending_impulse_N_s[2])  # delivered next step (straddling)

@@ -41,7 +41,7 @@ import numpy.typing as npt
 from numba import njit, prange
 
 from .. import _cache  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
-from ..contact import ContactLaw, ContactResult
+from ..contact import ContactLaw, ContactResult, contact_buffer, finish_contact_result
 
 __all__ = ["flat_wall_line", "compute_segment_contact"]
 
@@ -104,6 +104,7 @@ def _contact_one(pr, pz, vr, vz, X, V, w, d_c, depth, k, c_n):
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def _contact_rings(x, v, mass, m_ref, X, V, d_c, depth, k, c_n, force, seg, s_out, gap):
+    # s_out (N, 2): the segment's s, then NaN (the xi_eta of a ContactResult)
     for i in prange(x.shape[0]):
         f, a, s, g, nr, nz = _contact_one(
             x[i, 0], x[i, 2], v[i, 0], v[i, 2], X, V, mass[i] / m_ref, d_c, depth, k, c_n
@@ -112,23 +113,23 @@ def _contact_rings(x, v, mass, m_ref, X, V, d_c, depth, k, c_n, force, seg, s_ou
         force[i, 1] = 0.0
         force[i, 2] = f * nz
         seg[i] = a
-        s_out[i] = s
+        s_out[i, 0] = s
+        s_out[i, 1] = math.nan
         gap[i] = g
 
 
 @njit(cache=True)
-def _scatter(force, seg, s_out, n_nodes):
+def _scatter(force, seg, s_out, nodal):
     # Serial, in particle order: deterministic nodal forces.
-    nodal = np.zeros((n_nodes, 3))
+    nodal[:] = 0.0
     for i in range(force.shape[0]):
         a = seg[i]
         if a < 0:
             continue
-        s = s_out[i]
+        s = s_out[i, 0]
         for d in (0, 2):
             nodal[a, d] -= (1.0 - s) * force[i, d]
             nodal[a + 1, d] -= s * force[i, d]
-    return nodal
 
 
 def compute_segment_contact(
@@ -139,6 +140,7 @@ def compute_segment_contact(
     node_v_rz_m_s: npt.NDArray[np.float64] | None,
     law: ContactLaw,
     reference_mass_kg: float,
+    out: ContactResult | None = None,
 ) -> ContactResult:
     """Ring / segment penalty contact (module docstring).
 
@@ -150,11 +152,17 @@ def compute_segment_contact(
         node_v_rz_m_s: Node velocities (m/s), shape (n, 2); ``None`` = at rest.
         law: The contact law of a particle of mass ``reference_mass_kg``.
         reference_mass_kg: ``m_ref`` of the ring weighting (``rho0 dx^3``).
+        out: A result of these sizes (:meth:`sph.contact.ContactResult.empty`) to fill in
+            place and return, so that a time loop allocates no arrays; a new one if ``None``.
 
     Returns:
-        :class:`sph.contact.ContactResult`: ``particle_force_N`` (N, 3) and ``nodal_force_N``
-        (n, 3) as ``(r, 0, z)`` components of whole rings, ``quad_index`` the segment of each
-        contact (-1 if none), ``xi_eta[:, 0]`` its ``s`` (``xi_eta[:, 1]`` NaN), ``gap_m``.
+        :class:`sph.contact.ContactResult` (``out`` if given): ``particle_force_N`` (N, 3) and
+        ``nodal_force_N`` (n, 3) as ``(r, 0, z)`` components of whole rings, ``quad_index``
+        the segment of each contact (-1 if none), ``xi_eta[:, 0]`` its ``s`` (``xi_eta[:, 1]``
+        NaN), ``gap_m``.
+
+    Raises:
+        ValueError: For nodes of another shape or an ``out`` of other sizes.
     """
     x = np.ascontiguousarray(x_m, dtype=np.float64)
     v = np.ascontiguousarray(v_m_s, dtype=np.float64)
@@ -163,22 +171,11 @@ def compute_segment_contact(
     V = np.ascontiguousarray(V, dtype=np.float64)
     if X.ndim != 2 or X.shape[1] != 2 or X.shape[0] < 2 or V.shape != X.shape:
         raise ValueError("nodes_rz_m and node_v_rz_m_s must have shape (n >= 2, 2)")
-    n = x.shape[0]
-    force = np.empty((n, 3))
-    seg = np.empty(n, dtype=np.int64)
-    s_out = np.empty(n)
-    gap = np.empty(n)
+    res = contact_buffer(out, x.shape[0], X.shape[0])
     _contact_rings(
         x, v, np.ascontiguousarray(mass_kg, dtype=np.float64), float(reference_mass_kg), X, V,
         float(law.distance_m), float(law.search_depth_m), float(law.stiffness_N_m),
-        float(law.damping_N_s_m), force, seg, s_out, gap,
+        float(law.damping_N_s_m), res.particle_force_N, res.quad_index, res.xi_eta, res.gap_m,
     )  # fmt: skip
-    nodal = _scatter(force, seg, s_out, X.shape[0])
-    xi_eta = np.column_stack([s_out, np.full(n, np.nan)])
-    active = seg >= 0
-    n_active = int(np.count_nonzero(active))
-    max_pen = float(max(0.0, -gap[active].min())) if n_active else 0.0
-    max_ovl = float(max(0.0, (law.distance_m - gap[active]).max())) if n_active else 0.0
-    return ContactResult(
-        force, nodal, nodal.sum(axis=0), max_pen, max_ovl, n_active, seg, xi_eta, gap
-    )
+    _scatter(res.particle_force_N, res.quad_index, res.xi_eta, res.nodal_force_N)
+    return finish_contact_result(res, law.distance_m)

@@ -54,12 +54,24 @@ class SegmentCoupling(FaceCoupling):
             ValueError: For another ``substepping``.
         """
         super().__init__(solver, law, substepping)
+        self._rz: npt.NDArray[np.float64] | None = None  # the face's (r, z) and (v_r, v_z)
+        self._v_rz: npt.NDArray[np.float64] | None = None
 
     def _contact(
-        self, X: npt.NDArray[np.float64], V: npt.NDArray[np.float64], prepared: Any = None
+        self,
+        X: npt.NDArray[np.float64],
+        V: npt.NDArray[np.float64],
+        prepared: Any,
+        out: ContactResult,
     ) -> ContactResult:
-        """Ring / segment contact with the nodes ``X = (r, 0, z)`` moving at ``V``."""
+        """Ring / segment contact with the nodes ``X = (r, 0, z)`` moving at ``V``, filled
+        into ``out`` (the ``(r, z)`` columns copied into buffers of the face's size)."""
         s = self.solver
+        if self._rz is None or self._rz.shape[0] != X.shape[0]:
+            self._rz, self._v_rz = np.empty((X.shape[0], 2)), np.empty((X.shape[0], 2))
+        for k, d in ((0, 0), (1, 2)):  # column by column: a strided copy needs no buffer
+            self._rz[:, k] = X[:, d]
+            self._v_rz[:, k] = V[:, d]
         return compute_segment_contact(
-            s.x_m, s.v_m_s, s.mass_kg, X[:, ::2], V[:, ::2], self.law, s.reference_mass_kg
+            s.x_m, s.v_m_s, s.mass_kg, self._rz, self._v_rz, self.law, s.reference_mass_kg, out
         )

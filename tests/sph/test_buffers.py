@@ -1,0 +1,150 @@
+"""The contact and the sub-cycled coupling fill buffers instead of allocating arrays.
+
+The house rule is that a time loop allocates nothing: a contact evaluation fills the
+:class:`sph.contact.ContactResult` it is given (``out``), and a coupling step returns the
+same impulse and force arrays every call. Measured with :mod:`tracemalloc`, which sees every
+array numpy allocates (not numba's own, which the compiled kernels no longer make either):
+the largest memory in use during a call, above what was in use before it, against one
+array of the droplet's size. Without the buffers a contact made four per-particle arrays and
+the nodal forces (a ring droplet's step: about 7 x 24 N bytes); with them the peak is a few
+hundred bytes of Python objects (432 B measured for a ring contact, 2.9 KB for a 3D one,
+whose argument structs are rebuilt per call), and a whole coupling step about 2.6 KB.
+"""
+
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from sph import DropletSolver, SPHParameters, SurfaceCoupling
+from sph.axisymmetric.contact import compute_segment_contact, flat_wall_line
+from sph.axisymmetric.coupling import SegmentCoupling
+from sph.axisymmetric.solver import AxisymmetricDropletSolver
+from sph.contact import ContactResult, compute_contact, flat_quad_grid
+
+pytestmark = pytest.mark.serial  # no MPI in it
+
+R0_M = 1.5e-3
+FLUID = (2.0, 815.546, 1e-6)  # U0 [m/s], rho [kg/m^3], nu [m^2/s] of case 1
+
+
+def _peak_bytes(call, repeats=3):
+    """The largest peak of traced memory above the start over ``repeats`` calls (the first
+    ones after a warm-up call, which compiles and sizes the buffers)."""
+    call()
+    tracemalloc.start()
+    try:
+        peaks = []
+        for _ in range(repeats):
+            tracemalloc.reset_peak()
+            start = tracemalloc.get_traced_memory()[0]
+            call()
+            peaks.append(tracemalloc.get_traced_memory()[1] - start)
+        return max(peaks)
+    finally:
+        tracemalloc.stop()
+
+
+def _ring_on_wall():
+    s = AxisymmetricDropletSolver.from_droplet(R0_M, *FLUID, SPHParameters(dx_m=R0_M / 24))
+    line = flat_wall_line(6 * R0_M, s.dx_m)
+    s.x_m[:, 2] += s.dx_m  # the lowest rings (at z = -dx) moved onto the wall z = 0
+    return s, line
+
+
+def _droplet_on_face():
+    s = DropletSolver.from_droplet(R0_M, *FLUID, SPHParameters(dx_m=R0_M / 8))
+    X, quads = flat_quad_grid(3 * R0_M, s.dx_m)
+    s.x_m[:, 2] += s.dx_m  # the lowest particles (at z = -dx) moved onto the face
+    return s, X, quads
+
+
+@pytest.mark.parametrize("geometry", ["axisymmetric", "3d"])
+def test_contact_fills_the_result_it_is_given(geometry):
+    if geometry == "axisymmetric":
+        s, line = _ring_on_wall()
+        v_line = np.zeros_like(line)
+
+        def contact(out=None):
+            return compute_segment_contact(
+                s.x_m, s.v_m_s, s.mass_kg, line, v_line, s.contact_law, s.reference_mass_kg, out
+            )
+
+        n_nodes = line.shape[0]
+    else:
+        s, X, quads = _droplet_on_face()
+        V = np.zeros_like(X)
+
+        def contact(out=None):
+            return compute_contact(s.x_m, s.v_m_s, X, V, quads, s.contact_law, None, out)
+
+        n_nodes = X.shape[0]
+    fresh = contact()
+    assert fresh.n_active >= 4  # a real contact (the bottom of the droplet: 5 rings, 24 particles)
+    out = ContactResult.empty(s.n_particles, n_nodes)
+    out.particle_force_N[:] = np.nan  # stale values must all be overwritten
+    out.nodal_force_N[:] = np.nan
+    assert contact(out) is out
+    for name in ("particle_force_N", "nodal_force_N", "total_force_N", "quad_index", "gap_m"):
+        assert np.array_equal(getattr(out, name), getattr(fresh, name), equal_nan=True), name
+    assert np.array_equal(out.xi_eta, fresh.xi_eta, equal_nan=True)
+    assert (out.n_active, out.max_penetration_m, out.max_overlap_m) == (
+        fresh.n_active,
+        fresh.max_penetration_m,
+        fresh.max_overlap_m,
+    )
+    # the 3D contact builds its quad bins when none are given: pass them for the measurement
+    if geometry == "3d":
+        from sph.contact import build_quad_bins
+
+        law = s.contact_law
+        bins = build_quad_bins(X, quads, max(law.distance_m, law.search_depth_m))
+
+        def contact(out=None):  # noqa: F811  (the same contact with its bins)
+            return compute_contact(s.x_m, s.v_m_s, X, V, quads, s.contact_law, bins, out)
+
+    assert _peak_bytes(lambda: contact(out)) < 8 * s.n_particles  # one float per particle
+    with pytest.raises(ValueError, match="sizes"):
+        contact(ContactResult.empty(s.n_particles + 1, n_nodes))
+
+
+@pytest.mark.parametrize("substepping", ["aligned", "straddling"])
+def test_a_ring_coupling_step_allocates_no_arrays(substepping):
+    s, line = _ring_on_wall()
+    X = np.column_stack([line[:, 0], np.zeros(line.shape[0]), line[:, 1]])
+    coupling = SegmentCoupling(s, substepping=substepping)
+    dt_s = 1e-6  # about two droplet steps
+    first = coupling.advance(dt_s, X, X)
+    second = coupling.advance(dt_s, X, X)
+    assert second.nodal_impulse_N_s is first.nodal_impulse_N_s
+    assert second.mean_nodal_force_N is first.mean_nodal_force_N
+    assert second.nodal_impulse_N_s[:, 2].sum() > 0.0  # the rings press on the face
+    # per call, those without a Verlet rebuild (a rebuild sorts the particles into cells:
+    # it allocates, as a build does, every few calls here)
+    tracemalloc.start()
+    try:
+        peaks = []
+        for _ in range(12):
+            builds = s.n_neighbour_builds
+            tracemalloc.reset_peak()
+            start = tracemalloc.get_traced_memory()[0]
+            coupling.advance(dt_s, X, X)
+            if s.n_neighbour_builds == builds:
+                peaks.append(tracemalloc.get_traced_memory()[1] - start)
+    finally:
+        tracemalloc.stop()
+    assert len(peaks) >= 6
+    assert max(peaks) < 8 * s.n_particles
+
+
+def test_a_3d_coupling_step_reuses_its_arrays():
+    """The 3D coupling's step returns the same arrays every call (its quad bins are rebuilt
+    once per step for the moving face, so its traced peak is theirs, not measured here)."""
+    s, X, quads = _droplet_on_face()
+    coupling = SurfaceCoupling(s, quads)
+    first = coupling.advance(1e-6, X, X)
+    second = coupling.advance(1e-6, X, X)
+    assert second.nodal_impulse_N_s is first.nodal_impulse_N_s
+    assert second.pending_impulse_N_s is first.pending_impulse_N_s
+    a, b = coupling._work.results
+    assert a.nodal_force_N is not b.nodal_force_N
