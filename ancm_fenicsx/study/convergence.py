@@ -182,9 +182,11 @@ def coarsest_converged(
     whose name ends with one of ``absolute`` (a fraction already, e.g. an error) by the
     difference itself. The selected spacing is the
     finest of those; the metrics with none are listed with the reason (not converged at the
-    finest spacing run), and ``every_metric_converged`` says whether there are any.
+    finest spacing run), and ``every_metric_converged`` says whether there are any;
+    ``deviations`` holds every metric's distances from its reference (finest first) whenever it
+    has a reference, converged or not.
     """
-    per_metric, unconverged = {}, {}
+    per_metric, unconverged, deviations = {}, {}, {}
     for name, metrics in results.items():
         for metric, e in metrics.items():
             if skip and metric.endswith(skip):
@@ -196,6 +198,7 @@ def coarsest_converged(
                 continue
             scale = 1.0 if absolute and metric.endswith(absolute) else abs(ref)
             errors = [abs(v - ref) / scale for v in e["values"]]
+            deviations[key] = errors
             ok = None
             for dx, err in zip(e[size_key], errors, strict=True):  # finest first
                 if err >= tol:
@@ -210,4 +213,5 @@ def coarsest_converged(
         "every_metric_converged": not unconverged,
         "per_metric": per_metric,
         "unconverged": unconverged,
+        "deviations": deviations,
     }

@@ -307,10 +307,8 @@ def selected_level(
         coarsest = None
         if found is not None:
             coarsest = names[list(entry["dx_m"]).index(found["dx_m"])]
-        ref = reference_value(dict(entry), tol)[0]
         unit = "points" if key.endswith("_error") else "relative"
-        scale = 1.0 if unit == "points" else abs(ref)
-        devs = [abs(v - ref) / scale for v in entry["values"]]
+        devs = choice["deviations"][f"joint:{key}"]
         per_metric[key] = {"coarsest": coarsest, "deviations": devs, "unit": unit}
     level = None
     if per_metric and not choice["unconverged"]:
