@@ -76,6 +76,7 @@ from .parameters import ContactLaw
 __all__ = [
     "ContactLaw",
     "ContactResult",
+    "QuadBinner",
     "QuadBins",
     "bilinear_point",
     "bilinear_weights",
@@ -294,10 +295,9 @@ define_struct(_ContactArrays, _ContactArraysType, ("force_N", "quad_index", "xi_
 
 
 @njit(cache=True)
-def _quad_boxes(X, quads, margin):
+def _quad_boxes(X, quads, margin, lo, hi):
+    # Each quad's node box dilated by the margin into lo, hi (nq, 3); returns the mean edge.
     nq = quads.shape[0]
-    lo = np.empty((nq, 3))
-    hi = np.empty((nq, 3))
     edge_sum = 0.0
     for q in range(nq):
         for d in range(3):
@@ -317,15 +317,34 @@ def _quad_boxes(X, quads, margin):
             if w > e:
                 e = w
         edge_sum += e
-    return lo, hi, edge_sum / max(nq, 1)
+    return edge_sum / max(nq, 1)
 
 
 @njit(cache=True)
-def _fill_bins(lo, hi, origin, cs, dims):
+def _binned_box(lo, hi, cs, max_bins, origin, top, dims):
+    # origin = lo.min(axis=0), top = hi.max(axis=0), the bin counts per direction of edge cs,
+    # cs grown by 1.1 until there are at most max_bins bins; returns cs.
+    for d in range(3):
+        origin[d] = lo[0, d]
+        top[d] = hi[0, d]
+    for q in range(1, lo.shape[0]):
+        for d in range(3):
+            origin[d] = min(origin[d], lo[q, d])
+            top[d] = max(top[d], hi[q, d])
+    while True:
+        for d in range(3):
+            dims[d] = np.int64(math.floor((top[d] - origin[d]) / cs)) + 1
+        if float(dims[0]) * float(dims[1]) * float(dims[2]) <= max_bins:
+            return cs
+        cs *= 1.1
+
+
+@njit(cache=True)
+def _count_bins(lo, hi, origin, cs, dims, counts, rng):
+    # rng (nq, 6): each quad's bin range; counts[: nb + 1]: bin starts; returns the entries.
     nq = lo.shape[0]
     nb = dims[0] * dims[1] * dims[2]
-    counts = np.zeros(nb + 1, dtype=np.int64)
-    rng = np.empty((nq, 6), dtype=np.int64)
+    counts[: nb + 1] = 0
     for q in range(nq):
         for d in range(3):
             a = np.int64(math.floor((lo[q, d] - origin[d]) / cs))
@@ -338,16 +357,83 @@ def _fill_bins(lo, hi, origin, cs, dims):
                     counts[(i * dims[1] + j) * dims[2] + k + 1] += 1
     for b in range(nb):
         counts[b + 1] += counts[b]
-    fill = counts[:nb].copy()
-    out = np.empty(counts[nb], dtype=np.int64)
-    for q in range(nq):
+    return counts[nb]
+
+
+@njit(cache=True)
+def _place_bins(rng, dims, counts, fill, out):
+    # Each quad into every bin of its range, bin after bin in quad order.
+    nb = dims[0] * dims[1] * dims[2]
+    fill[:nb] = counts[:nb]
+    for q in range(rng.shape[0]):
         for i in range(rng[q, 0], rng[q, 1] + 1):
             for j in range(rng[q, 2], rng[q, 3] + 1):
                 for k in range(rng[q, 4], rng[q, 5] + 1):
                     b = (i * dims[1] + j) * dims[2] + k
                     out[fill[b]] = q
                     fill[b] += 1
-    return counts, out
+
+
+class QuadBinner:
+    """Builds the :class:`QuadBins` of one face connectivity into buffers kept between calls,
+    for a face that moves every step (the coupling bins it once per structural step): the
+    quads' boxes, the bin counts and the bin lists are refilled in place, grown only when a
+    call needs more bins or entries than any before. The arrays of the bins a call returns
+    are these buffers: valid until the next call.
+
+    Attributes:
+        quads: Connectivity, shape (n_quads, 4).
+    """
+
+    def __init__(self, quads: npt.NDArray[np.int64]) -> None:
+        """Create the binner and its buffers.
+
+        Args:
+            quads: Connectivity (n_quads, 4).
+
+        Raises:
+            ValueError: For another shape or no quads.
+        """
+        Q = np.ascontiguousarray(quads, dtype=np.int64)
+        if Q.ndim != 2 or Q.shape[1] != 4 or Q.shape[0] == 0:
+            raise ValueError("quads must have shape (n_quads, 4) with n_quads >= 1")
+        self.quads = Q
+        nq = Q.shape[0]
+        self._lo, self._hi = np.empty((nq, 3)), np.empty((nq, 3))
+        self._rng = np.empty((nq, 6), dtype=np.int64)
+        self._origin, self._top = np.empty(3), np.empty(3)
+        self._dims = np.empty(3, dtype=np.int64)
+        self._counts = np.empty(0, dtype=np.int64)
+        self._fill = np.empty(0, dtype=np.int64)
+        self._entries = np.empty(0, dtype=np.int64)
+
+    def bins(
+        self,
+        surface_x_m: npt.NDArray[np.float64],
+        margin_m: float,
+        cell_size_m: float | None = None,
+    ) -> QuadBins:
+        """The bins of the face at ``surface_x_m`` (:func:`build_quad_bins`)."""
+        X = np.ascontiguousarray(surface_x_m, dtype=np.float64)
+        mean_edge = _quad_boxes(X, self.quads, float(margin_m), self._lo, self._hi)
+        cs = float(cell_size_m) if cell_size_m is not None else mean_edge + 2.0 * float(margin_m)
+        max_bins = 4 * self.quads.shape[0] + 64
+        cs = _binned_box(
+            self._lo, self._hi, cs, float(max_bins), self._origin, self._top, self._dims
+        )
+        nb = int(self._dims[0] * self._dims[1] * self._dims[2])
+        if self._counts.shape[0] < nb + 1:
+            self._counts = np.empty(2 * (nb + 1), dtype=np.int64)
+            self._fill = np.empty(2 * (nb + 1), dtype=np.int64)
+        n_entries = int(_count_bins(self._lo, self._hi, self._origin, cs, self._dims,
+                                    self._counts, self._rng))  # fmt: skip
+        if self._entries.shape[0] < n_entries:
+            self._entries = np.empty(2 * n_entries, dtype=np.int64)
+        _place_bins(self._rng, self._dims, self._counts, self._fill, self._entries)
+        return QuadBins(
+            self._origin, cs, self._dims, self._counts[: nb + 1], self._entries[:n_entries],
+            self._lo, self._hi, float(margin_m),
+        )  # fmt: skip
 
 
 def build_quad_bins(
@@ -361,7 +447,8 @@ def build_quad_bins(
     Every quad's bounding box, dilated by ``margin_m``, is registered in all the bins it
     overlaps, so a query point within ``margin_m`` of a quad finds it in the point's own bin.
     Cost O(n_quads); rebuilt at every call of :func:`compute_contact` unless passed in (the
-    rigid wall reuses it; a deforming surface must be re-binned).
+    rigid wall reuses it; a deforming surface must be re-binned, which :class:`QuadBinner`
+    does into the same buffers every time).
 
     Args:
         surface_x_m: Node positions (m), shape (n_nodes, 3).
@@ -371,24 +458,9 @@ def build_quad_bins(
             average size then falls in at most 2 bins per direction).
 
     Returns:
-        The :class:`QuadBins`.
+        The :class:`QuadBins` (its own arrays).
     """
-    X = np.ascontiguousarray(surface_x_m, dtype=np.float64)
-    Q = np.ascontiguousarray(quads, dtype=np.int64)
-    if Q.ndim != 2 or Q.shape[1] != 4 or Q.shape[0] == 0:
-        raise ValueError("quads must have shape (n_quads, 4) with n_quads >= 1")
-    lo, hi, mean_edge = _quad_boxes(X, Q, float(margin_m))
-    cs = float(cell_size_m) if cell_size_m is not None else mean_edge + 2.0 * float(margin_m)
-    origin = lo.min(axis=0)
-    top = hi.max(axis=0)
-    max_bins = 4 * Q.shape[0] + 64
-    while True:
-        dims = (np.floor((top - origin) / cs).astype(np.int64) + 1).astype(np.int64)
-        if float(np.prod(dims.astype(np.float64))) <= max_bins:
-            break
-        cs *= 1.1
-    counts, out = _fill_bins(lo, hi, origin, cs, dims)
-    return QuadBins(origin, cs, dims, counts, out, lo, hi, float(margin_m))
+    return QuadBinner(quads).bins(surface_x_m, margin_m, cell_size_m)
 
 
 # The bilinear-quad helpers. Plain njit functions: LLVM inlines them into their callers (no call

@@ -32,14 +32,16 @@ conserves momentum across the coupling.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
 
-from .contact import ContactResult, QuadBins, build_quad_bins, compute_contact
+from .contact import ContactResult, QuadBinner, QuadBins, compute_contact
 from .parameters import ContactLaw
 from .solver import DropletSolver
 
@@ -268,6 +270,19 @@ class FaceCoupling:
         return CouplingStep(impulse, mean, n_sub, pen, self._pending(t1))
 
 
+@njit(cache=True)
+def _largest_motion(X0, X1):
+    """``max_a |X1_a - X0_a|`` (0 for no nodes), as numpy's ``sqrt(((X1 - X0)**2).sum(1)).max()``
+    to the bit, without its temporaries."""
+    best = 0.0
+    for a in range(X0.shape[0]):
+        dx = X1[a, 0] - X0[a, 0]
+        dy = X1[a, 1] - X0[a, 1]
+        dz = X1[a, 2] - X0[a, 2]
+        best = max(best, math.sqrt(dx * dx + dy * dy + dz * dz))
+    return best
+
+
 class _Workspace:
     """The arrays one :meth:`FaceCoupling.advance` call fills, made once per face size: two
     contact results (the sub-step's and the one before it), the impulse and the mean force
@@ -314,6 +329,7 @@ class SurfaceCoupling(FaceCoupling):
         """
         super().__init__(solver, law, substepping)
         self.quads = np.ascontiguousarray(quads, dtype=np.int64)
+        self._binner = QuadBinner(self.quads)  # the face's bins, refilled every step
 
     def _contact(
         self,
@@ -333,7 +349,6 @@ class SurfaceCoupling(FaceCoupling):
         every interpolated face (``reach = 2`` also those extrapolated by up to one more
         step), so the bins are built once per structural step, not per sub-step (the nearest
         quad of a particle is the same)."""
-        d = X1 - X0
-        motion = float(np.sqrt((d * d).sum(axis=1)).max()) if d.size else 0.0
+        motion = _largest_motion(X0, X1)
         margin = max(self.law.distance_m, self.law.search_depth_m)
-        return build_quad_bins(X0, self.quads, margin + reach * motion)
+        return self._binner.bins(X0, margin + reach * motion)

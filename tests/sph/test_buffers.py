@@ -6,9 +6,12 @@ same impulse and force arrays every call. Measured with :mod:`tracemalloc`, whic
 array numpy allocates (not numba's own, which the compiled kernels no longer make either):
 the largest memory in use during a call, above what was in use before it, against one
 array of the droplet's size. Without the buffers a contact made four per-particle arrays and
-the nodal forces (a ring droplet's step: about 7 x 24 N bytes); with them the peak is a few
-hundred bytes of Python objects (432 B measured for a ring contact, 2.9 KB for a 3D one,
-whose argument structs are rebuilt per call), and a whole coupling step about 2.6 KB.
+the nodal forces (a ring droplet's step: about 7 x 24 N bytes) and the 3D coupling re-binned
+its face into new arrays every step (354 KB for the 48 x 48 face below); with them the peak
+is a few hundred bytes of Python objects (432 B measured for a ring contact, 2.9 KB for a 3D
+one, whose argument structs are rebuilt per call), a whole coupling step 2.6 KB (ring) and
+5.4 KB (3D). The bound, one float per particle (7.2 KB at R0/24, 17 KB for the 3D R0/8
+droplet), is below any per-particle array and above what the Python objects take.
 """
 
 import tracemalloc
@@ -20,7 +23,13 @@ from sph import DropletSolver, SPHParameters, SurfaceCoupling
 from sph.axisymmetric.contact import compute_segment_contact, flat_wall_line
 from sph.axisymmetric.coupling import SegmentCoupling
 from sph.axisymmetric.solver import AxisymmetricDropletSolver
-from sph.contact import ContactResult, compute_contact, flat_quad_grid
+from sph.contact import (
+    ContactResult,
+    QuadBinner,
+    build_quad_bins,
+    compute_contact,
+    flat_quad_grid,
+)
 
 pytestmark = pytest.mark.serial  # no MPI in it
 
@@ -95,8 +104,6 @@ def test_contact_fills_the_result_it_is_given(geometry):
     )
     # the 3D contact builds its quad bins when none are given: pass them for the measurement
     if geometry == "3d":
-        from sph.contact import build_quad_bins
-
         law = s.contact_law
         bins = build_quad_bins(X, quads, max(law.distance_m, law.search_depth_m))
 
@@ -108,17 +115,27 @@ def test_contact_fills_the_result_it_is_given(geometry):
         contact(ContactResult.empty(s.n_particles + 1, n_nodes))
 
 
+def _coupling(geometry, substepping):
+    """A coupling of the droplet resting on a flat face and the face's nodes (n, 3)."""
+    if geometry == "axisymmetric":
+        s, line = _ring_on_wall()
+        X = np.column_stack([line[:, 0], np.zeros(line.shape[0]), line[:, 1]])
+        return SegmentCoupling(s, substepping=substepping), X
+    s, X, quads = _droplet_on_face()
+    return SurfaceCoupling(s, quads, substepping=substepping), X
+
+
 @pytest.mark.parametrize("substepping", ["aligned", "straddling"])
-def test_a_ring_coupling_step_allocates_no_arrays(substepping):
-    s, line = _ring_on_wall()
-    X = np.column_stack([line[:, 0], np.zeros(line.shape[0]), line[:, 1]])
-    coupling = SegmentCoupling(s, substepping=substepping)
+@pytest.mark.parametrize("geometry", ["axisymmetric", "3d"])
+def test_a_coupling_step_allocates_no_arrays(geometry, substepping):
+    coupling, X = _coupling(geometry, substepping)
+    s = coupling.solver
     dt_s = 1e-6  # about two droplet steps
     first = coupling.advance(dt_s, X, X)
     second = coupling.advance(dt_s, X, X)
-    assert second.nodal_impulse_N_s is first.nodal_impulse_N_s
-    assert second.mean_nodal_force_N is first.mean_nodal_force_N
-    assert second.nodal_impulse_N_s[:, 2].sum() > 0.0  # the rings press on the face
+    for name in ("nodal_impulse_N_s", "mean_nodal_force_N", "pending_impulse_N_s"):
+        assert getattr(second, name) is getattr(first, name), name
+    assert second.nodal_impulse_N_s[:, 2].sum() > 0.0  # the droplet presses on the face
     # per call, those without a Verlet rebuild (a rebuild sorts the particles into cells:
     # it allocates, as a build does, every few calls here)
     tracemalloc.start()
@@ -137,14 +154,19 @@ def test_a_ring_coupling_step_allocates_no_arrays(substepping):
     assert max(peaks) < 8 * s.n_particles
 
 
-def test_a_3d_coupling_step_reuses_its_arrays():
-    """The 3D coupling's step returns the same arrays every call (its quad bins are rebuilt
-    once per step for the moving face, so its traced peak is theirs, not measured here)."""
-    s, X, quads = _droplet_on_face()
-    coupling = SurfaceCoupling(s, quads)
-    first = coupling.advance(1e-6, X, X)
-    second = coupling.advance(1e-6, X, X)
-    assert second.nodal_impulse_N_s is first.nodal_impulse_N_s
-    assert second.pending_impulse_N_s is first.pending_impulse_N_s
-    a, b = coupling._work.results
-    assert a.nodal_force_N is not b.nodal_force_N
+def test_the_binner_refills_the_bins_of_a_fresh_build():
+    """A face re-binned into the same buffers at three positions gives the bins a fresh
+    :func:`build_quad_bins` gives, array for array; the last one (a rough face, small bins:
+    576 -> 3,055 entries, 100 -> 576 bins) makes both buffers grow."""
+    rng = np.random.default_rng(7)
+    X, quads = flat_quad_grid(1e-3, 1e-3 / 6)
+    binner = QuadBinner(quads)
+    for amplitude_m, cell_m in ((0.0, None), (5e-5, None), (3e-4, 6e-5)):
+        Xa = X.copy()
+        Xa[:, 2] += amplitude_m * rng.uniform(-1.0, 1.0, X.shape[0])
+        got = binner.bins(Xa, 2e-5, cell_m)
+        fresh = build_quad_bins(Xa, quads, 2e-5, cell_m)
+        assert got.cell_size_m == fresh.cell_size_m
+        for name in ("origin_m", "dims", "bin_start", "bin_quads", "quad_lo_m", "quad_hi_m"):
+            assert np.array_equal(getattr(got, name), getattr(fresh, name)), name
+    assert got.bin_quads.size == 3055  # (the grown case)
