@@ -71,6 +71,7 @@ from . import (
     threads,  # noqa: F401  (sizes numba's thread pool before the first parallel loop)
 )
 from ._structs import StructType, define_struct
+from .diagnostics import column_sums
 from .parameters import ContactLaw
 
 __all__ = [
@@ -816,18 +817,6 @@ def _scatter_to_nodes(out, quads, nodal):
 
 
 @njit(cache=True)
-def _column_sums(a, out):
-    """``out = a.sum(axis=0)`` of an (n >= 1, 3) array without numpy's reduction buffer: the
-    rows added in order from the first, the order (and so the bits) of numpy's sum over the
-    outer axis."""
-    for d in range(a.shape[1]):
-        out[d] = a[0, d]
-    for i in range(1, a.shape[0]):
-        for d in range(a.shape[1]):
-            out[d] += a[i, d]
-
-
-@njit(cache=True)
 def _active_extremes(contact_index, gap_m, distance_m):
     """``(n_active, max_penetration_m, max_overlap_m)`` of the contacts whose index is >= 0:
     their number, ``max(0, -min g)`` and ``max(0, max(d_c - g))`` (0 if none), without a
@@ -916,7 +905,7 @@ def contact_buffer(out: ContactResult | None, n_particles: int, n_nodes: int) ->
 def finish_contact_result(res: ContactResult, distance_m: float) -> ContactResult:
     """Set the resultant, the penetration and overlap maxima and the contact count of a
     result whose per-particle arrays and nodal forces are filled (in place; returns ``res``)."""
-    _column_sums(res.nodal_force_N, res.total_force_N)
+    column_sums(res.nodal_force_N, res.total_force_N)
     res.n_active, res.max_penetration_m, res.max_overlap_m = _active_extremes(
         res.quad_index, res.gap_m, float(distance_m)
     )

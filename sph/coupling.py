@@ -42,6 +42,7 @@ import numpy.typing as npt
 from numba import njit
 
 from .contact import ContactResult, QuadBinner, QuadBins, compute_contact
+from .diagnostics import column_sums
 from .parameters import ContactLaw
 from .solver import DropletSolver
 
@@ -195,8 +196,8 @@ class FaceCoupling:
             return out
         w_start, w_end = self._part_weights(t1, s.time_s, s.time_s)
         sums = self._work.node_sums
-        np.sum(self._start_nodal, axis=0, out=sums[0])
-        np.sum(self._last_nodal, axis=0, out=sums[1])
+        column_sums(self._start_nodal, sums[0])
+        column_sums(self._last_nodal, sums[1])
         out += np.multiply(w_start, sums[0], out=sums[0])
         out += np.multiply(w_end, sums[1], out=sums[1])
         return out

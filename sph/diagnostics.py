@@ -1,4 +1,5 @@
-"""Whole-droplet reductions (momentum, kinetic energy, largest norms), compiled and serial.
+"""Whole-droplet reductions (momentum, kinetic energy, largest norms, column sums), compiled
+and serial.
 
 Each reduction is one serial pass over the particles in storage order: no temporaries (the
 NumPy spellings ``(m[:, None] * v).sum(axis=0)`` allocate an (N, 3) array per call, and the
@@ -16,7 +17,19 @@ from numba import njit
 
 from . import _cache  # noqa: F401  (the package-wide stamp of the disk cache, before any @njit)
 
-__all__ = ["largest_norm", "momentum", "kinetic_energy"]
+__all__ = ["column_sums", "largest_norm", "momentum", "kinetic_energy"]
+
+
+@njit(cache=True)
+def column_sums(a, out):
+    """``out[:] = a.sum(axis=0)`` of an (n >= 1, k) array, without numpy's reduction buffer:
+    the rows added in order from the first, numpy's order over the outer axis (so its bits).
+    Callable from Python and from compiled code."""
+    for d in range(a.shape[1]):
+        out[d] = a[0, d]
+    for i in range(1, a.shape[0]):
+        for d in range(a.shape[1]):
+            out[d] += a[i, d]
 
 
 @njit(cache=True)
