@@ -9,7 +9,7 @@ array of the droplet's size. Without the buffers a contact made four per-particl
 the nodal forces (a ring droplet's step: about 7 x 24 N bytes) and the 3D coupling re-binned
 its face into new arrays every step (354 KB for the 48 x 48 face below); with them the peak
 is a few hundred bytes of Python objects (432 B measured for a ring contact, 2.9 KB for a 3D
-one, whose argument structs are rebuilt per call), a whole coupling step 2.6 KB (ring) and
+one, whose argument structs are rebuilt per call), a whole coupling step 2.6-5.5 KB (ring) and
 4.4-5.4 KB (3D). The bound, one float per particle (7.2 KB at R0/24, 17 KB for the 3D R0/8
 droplet), is below any per-particle array and above what the Python objects take.
 """
