@@ -10,8 +10,10 @@ the nodal forces (a ring droplet's step: about 7 x 24 N bytes) and the 3D coupli
 its face into new arrays every step (354 KB for the 48 x 48 face below); with them the peak
 is a few hundred bytes of Python objects (432 B measured for a ring contact, 2.9 KB for a 3D
 one, whose argument structs are rebuilt per call), a whole coupling step 2.6-5.5 KB (ring) and
-4.4-5.4 KB (3D). The bound, one float per particle (7.2 KB at R0/24, 17 KB for the 3D R0/8
-droplet), is below any per-particle array and above what the Python objects take.
+4.4-5.4 KB (3D). The bounds are below the arrays the old code made and above what the
+Python objects take: for a contact one float per particle (7.2 KB for the R0/24 ring droplet,
+17 KB for the 3D R0/8 one), for a coupling step two (14.5 KB for the rings: any (N, 2) or
+(N, 3) array, or two (N,) arrays, would exceed it; 2.6 times the largest step measured).
 """
 
 import tracemalloc
@@ -151,7 +153,7 @@ def test_a_coupling_step_allocates_no_arrays(geometry, substepping):
     finally:
         tracemalloc.stop()
     assert len(peaks) >= 6
-    assert max(peaks) < 8 * s.n_particles
+    assert max(peaks) < 16 * s.n_particles
 
 
 def test_the_binner_refills_the_bins_of_a_fresh_build():
