@@ -271,22 +271,22 @@ def run_rigid_wall(
     X, quads = flat_quad_grid(half, spacing, 0.0)
     V = np.zeros_like(X)
     bins = build_quad_bins(X, quads, max(law.distance_m, law.search_depth_m))
-    last = [ContactResult.empty(solver.n_particles, X.shape[0])]  # filled in place every step
+    contact = ContactResult.empty(solver.n_particles, X.shape[0])  # filled in place every step
 
     def contact_force(
         x: npt.NDArray[np.float64], v: npt.NDArray[np.float64]
     ) -> npt.NDArray[np.float64]:
-        return compute_contact(x, v, X, V, quads, law, bins, out=last[0]).particle_force_N
+        return compute_contact(x, v, X, V, quads, law, bins, out=contact).particle_force_N
 
     return _march_against_wall(
-        solver, contact_force, last, X, end_time_s, max_steps, on_step, speed_m_s, t_start
+        solver, contact_force, contact, X, end_time_s, max_steps, on_step, speed_m_s, t_start
     )
 
 
 def _march_against_wall(
     solver: DropletSolver,
     contact_force: ExternalForce,
-    last: list[ContactResult],
+    contact: ContactResult,
     wall_nodes_m: npt.NDArray[np.float64],
     end_time_s: float,
     max_steps: int | None,
@@ -300,8 +300,8 @@ def _march_against_wall(
     Args:
         solver: The droplet, at ``t = 0``.
         contact_force: ``contact_force(x, v)``: the particle forces of the wall, which also
-            fills the :class:`ContactResult` ``last[0]`` in place.
-        last: The one-element list of the result ``contact_force`` fills.
+            fills ``contact`` in place.
+        contact: The :class:`ContactResult` that ``contact_force`` fills.
         wall_nodes_m: The wall's nodes as 3-vectors (n, 3), what ``on_step`` receives.
         end_time_s: Simulated time (s).
         max_steps: Optional cap on the number of steps.
@@ -316,18 +316,18 @@ def _march_against_wall(
     hist = _Histories()
     # Rates (and contact) at t = 0.
     solver.compute_rates(contact_force(solver.x_m, solver.v_m_s))
-    hist.record(solver, last[0])
+    hist.record(solver, contact)
     if on_step is not None:
-        on_step(solver.time_s, wall_nodes_m, last[0])
+        on_step(solver.time_s, wall_nodes_m, contact)
     while solver.time_s < end_time_s * (1.0 - 1e-12):
         if max_steps is not None and solver.n_steps >= max_steps:
             break
         dt = min(solver.compute_dt(), end_time_s - solver.time_s)
         solver.step(dt, contact_force)
         hist.dt_s.append(dt)
-        hist.record(solver, last[0])
+        hist.record(solver, contact)
         if on_step is not None:
-            on_step(solver.time_s, wall_nodes_m, last[0])
+            on_step(solver.time_s, wall_nodes_m, contact)
     return _result(hist, solver, speed_m_s, time.perf_counter() - t_start)
 
 

@@ -9,9 +9,9 @@ impulse balances the droplet's axial momentum to round-off, as in 3D.
 
 ``on_step(time_s, wall_nodes_m, contact)`` receives the wall nodes as 3-vectors ``(r, 0, 0)``
 (n, 3) and the :class:`sph.contact.ContactResult` whose ``nodal_force_N[:, 2]`` are the
-nodes' whole-ring forces: what :class:`ancm_fenicsx.loads.rigid_wall.RingProjection` reads from the
-3D wall (``hypot(x, y)`` of the nodes is their radius ``r``); as in 3D the result is one
-buffer filled in place every step.
+nodes' whole-ring forces: what :class:`ancm_fenicsx.loads.rigid_wall.RingProjection` reads
+from the 3D wall (``hypot(x, y)`` of the nodes is their radius ``r``); as in 3D the result is
+one buffer filled in place every step.
 """
 
 from __future__ import annotations
@@ -82,15 +82,15 @@ def run_rigid_wall_axisymmetric(
     spacing = 2.0 * solver.dx_m if wall_spacing_m is None else float(wall_spacing_m)
     nodes = flat_wall_line(extent, spacing, 0.0)
     nodes3 = np.column_stack([nodes[:, 0], np.zeros(len(nodes)), nodes[:, 1]])
-    last = [ContactResult.empty(solver.n_particles, nodes.shape[0])]  # filled in place
+    contact = ContactResult.empty(solver.n_particles, nodes.shape[0])  # filled in place
     node_v = np.zeros_like(nodes)
 
     def contact_force(
         x: npt.NDArray[np.float64], v: npt.NDArray[np.float64]
     ) -> npt.NDArray[np.float64]:
-        res = compute_segment_contact(x, v, solver.mass_kg, nodes, node_v, law, m_ref, last[0])
+        res = compute_segment_contact(x, v, solver.mass_kg, nodes, node_v, law, m_ref, contact)
         return res.particle_force_N
 
     return _march_against_wall(
-        solver, contact_force, last, nodes3, end_time_s, max_steps, on_step, speed_m_s, t_start
+        solver, contact_force, contact, nodes3, end_time_s, max_steps, on_step, speed_m_s, t_start
     )
